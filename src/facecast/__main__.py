@@ -1,0 +1,5 @@
+"""``python -m facecast`` runs the command line."""
+
+from facecast.cli.main import main
+
+main()

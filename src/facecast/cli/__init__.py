@@ -1,0 +1,1 @@
+"""The ``facecast`` command line: a typer app, one module per command group, all thin."""

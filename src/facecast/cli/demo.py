@@ -1,0 +1,42 @@
+"""``facecast demo``: the whole pipeline, so far, on the built-in six-emotion performance."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from facecast.demo.run import run_demo
+
+
+def register(app: typer.Typer) -> None:
+    """Add the command to ``app``."""
+    app.command("demo")(demo)
+
+
+def demo(
+    out: Path = typer.Option(Path("out/demo"), "--out", help="Folder for the demo's outputs."),
+) -> None:
+    """Retarget a built-in six-emotion performance (EMFACS prototypes as ARKit weights)."""
+    report = run_demo(out)
+    con = Console()
+    table = Table(title="six-emotion performance on the mhx-panel face board (paper mapping)")
+    table.add_column("emotion")
+    table.add_column("apex (s)", justify="right")
+    table.add_column("most active controls at the apex")
+    table.add_column("mouth_retraction", justify="right")
+    table.add_column("Jaw.rot_z", justify="right")
+    for row in report.rows:
+        top = ", ".join(f"{name} {value:+.3f}" for name, value in row.top)
+        table.add_row(
+            row.emotion,
+            f"{row.apex:.2f}",
+            top,
+            f"{row.mouth_retraction:.3f}",
+            f"{row.jaw:+.2f}",
+        )
+    con.print(table)
+    con.print(f"performance ({report.frames} frames, arkit52): {report.performance}")
+    con.print(f"rig channels ({report.channels} columns):       {report.rig_csv}")

@@ -1,0 +1,34 @@
+"""``facecast retarget``: a frame file onto the rig, as a rig-channel CSV."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+from rich.console import Console
+
+from facecast.pipeline import retarget_file
+
+
+def register(app: typer.Typer) -> None:
+    """Add the command to ``app``."""
+    app.command("retarget")(retarget)
+
+
+def retarget(
+    input: Path = typer.Argument(
+        ...,
+        help="Frame file: a generic CSV (time, [tracked,] channels named as in one schema) "
+        "or a Live Link Face take CSV.",
+        show_default=False,
+    ),
+    output: Path = typer.Option(..., "-o", "--output", help="Rig-channel CSV to write."),
+    mapping: str = typer.Option("paper", "--mapping", "-m", help="Mapping preset id or file."),
+    rig: str = typer.Option(None, "--rig", help="Rig id or file (default: the mapping's rig)."),
+) -> None:
+    """Retarget tracker frames onto the facial control rig (paper §4)."""
+    result = retarget_file(input, output, mapping, rig)
+    Console(stderr=True).print(
+        f"{result.frames} frames ({result.schema}, {result.untracked} untracked) -> "
+        f"{len(result.rig_frames.channels)} rig channels in [bold]{result.output}[/bold]"
+    )

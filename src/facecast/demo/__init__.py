@@ -1,0 +1,1 @@
+"""The built-in demo material and the demo pipeline (DESIGN.md §6)."""

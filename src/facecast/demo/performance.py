@@ -1,0 +1,128 @@
+"""A synthetic six-emotion performance in ARKit weights, built from EMFACS prototypes.
+
+The prototypes (``emfacs.json`` beside this module) list each emotion's action units and the ARKit
+weights they stand for at the apex. The performance shows the emotions in the paper's order
+(happiness, anger, disgust, surprise, fear, sadness), each with a smooth onset, an apex hold and an
+offset, separated by neutral; eyes blink between emotions; the head sways slightly and the gaze
+wanders. Everything is deterministic, with optional tracker noise from a seeded generator.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from functools import cache
+from importlib import resources
+
+import numpy as np
+
+from facecast.channels import get_schema
+from facecast.frames import FrameBatch
+from facecast.quat import axis_angle, multiply
+
+__all__ = ["EMOTIONS", "Segment", "prototypes", "six_emotions"]
+
+#: The paper's order of the six Ekman emotions.
+EMOTIONS = ("happiness", "anger", "disgust", "surprise", "fear", "sadness")
+
+
+@dataclass(frozen=True)
+class Segment:
+    """When one emotion is shown: onset start, apex start, apex end, offset end (seconds)."""
+
+    emotion: str
+    start: float
+    apex_start: float
+    apex_end: float
+    end: float
+
+
+@cache
+def prototypes() -> dict[str, dict[str, float]]:
+    """ARKit weights at the apex of each emotion, from ``emfacs.json``."""
+    raw = json.loads(resources.files("facecast.demo").joinpath("emfacs.json").read_text("utf-8"))
+    arkit = get_schema("arkit52").index
+    out = {}
+    for name in EMOTIONS:
+        weights = raw["emotions"][name]["weights"]
+        unknown = set(weights) - set(arkit)
+        if unknown:  # a broken package, not user input
+            raise ValueError(f"emfacs.json: {name} uses unknown ARKit names {sorted(unknown)}")
+        out[name] = dict(weights)
+    return out
+
+
+def _smoothstep(x: np.ndarray) -> np.ndarray:
+    x = np.clip(x, 0.0, 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
+def six_emotions(
+    fps: float = 60.0,
+    *,
+    onset: float = 0.4,
+    apex: float = 1.0,
+    offset: float = 0.4,
+    gap: float = 0.4,
+    noise: float = 0.0,
+    rng: np.random.Generator | None = None,
+) -> tuple[FrameBatch, list[Segment]]:
+    """The six-emotion performance as ``arkit52`` frames.
+
+    Parameters
+    ----------
+    fps : float
+        Frame rate of the synthetic tracker (ARKit runs at 60).
+    onset, apex, offset, gap : float
+        Seconds of each emotion's rise, hold and fall, and of neutral between emotions.
+    noise : float
+        Standard deviation of Gaussian tracker noise added to the weights (clipped to [0, 1]).
+    rng : numpy.random.Generator, optional
+        Source of the noise; required when ``noise > 0``.
+
+    Returns
+    -------
+    frames : FrameBatch
+        (F, 52) weights, head rotation, eye angles; all frames tracked.
+    segments : list of Segment
+        The timing of each emotion.
+    """
+    schema = get_schema("arkit52")
+    segments, t = [], gap
+    for name in EMOTIONS:
+        segments.append(Segment(name, t, t + onset, t + onset + apex, t + onset + apex + offset))
+        t += onset + apex + offset + gap
+    n = round(t * fps) + 1
+    time = np.arange(n) / fps
+    weights = np.zeros((n, len(schema)))
+    for seg in segments:
+        env = _smoothstep((time - seg.start) / onset) * (
+            1.0 - _smoothstep((time - seg.apex_end) / offset)
+        )
+        for name, w in prototypes()[seg.emotion].items():
+            weights[:, schema.index[name]] += w * env
+    # A blink (0.2 s) in the middle of every neutral gap.
+    for start in [s.end + gap / 2 - 0.1 for s in segments[:-1]]:
+        blink = np.sin(np.pi * np.clip((time - start) / 0.2, 0.0, 1.0))
+        for name in ("eyeBlinkLeft", "eyeBlinkRight"):
+            weights[:, schema.index[name]] = np.maximum(weights[:, schema.index[name]], blink)
+    if noise > 0:
+        if rng is None:
+            raise ValueError("noise needs an rng (numpy.random.Generator)")
+        weights += rng.normal(0.0, noise, weights.shape)
+    np.clip(weights, 0.0, 1.0, out=weights)
+    yaw = np.radians(4.0) * np.sin(2 * np.pi * time / 5.0)
+    pitch = np.radians(2.0) * np.sin(2 * np.pi * time / 3.3)
+    head = multiply(axis_angle("y", yaw), axis_angle("x", pitch))
+    gaze_yaw = 6.0 * np.sin(2 * np.pi * time / 4.1)
+    gaze_pitch = 3.0 * np.sin(2 * np.pi * time / 2.7)
+    eyes = np.stack([gaze_pitch, gaze_yaw, gaze_pitch, gaze_yaw], axis=1)
+    batch = FrameBatch(
+        time=time,
+        weights=weights,
+        schema=schema,
+        head_rotation=head,
+        eyes=eyes,
+        source={"format": "facecast-demo", "generator": "six_emotions", "fps": fps},
+    )
+    return batch, segments

@@ -1,0 +1,17 @@
+"""Retargeting: mappings from tracker channels to rig channels, and the engine that applies them."""
+
+from facecast.retarget.engine import Plan, Retargeter, RigFrames, compile_plan, retarget
+from facecast.retarget.mapping import Entry, Mapping, load_mapping, mapping_ids, parse_mapping
+
+__all__ = [
+    "Entry",
+    "Mapping",
+    "Plan",
+    "Retargeter",
+    "RigFrames",
+    "compile_plan",
+    "load_mapping",
+    "mapping_ids",
+    "parse_mapping",
+    "retarget",
+]

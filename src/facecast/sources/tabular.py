@@ -1,0 +1,146 @@
+"""Shared parsing of comma-separated frame files: header, rows and numeric cells.
+
+Every error names the file, the 1-based row and the column, so a user can find the cell.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from facecast.errors import InputFileError
+
+__all__ = ["Table", "check_row_lengths", "numeric_columns", "read_table"]
+
+
+@dataclass(frozen=True)
+class Table:
+    """A parsed CSV file: header cells, data rows (cells as text) and their line numbers."""
+
+    path: str
+    header: list[str]
+    rows: list[list[str]]
+    line_numbers: list[int]
+
+
+def read_table(path: str | os.PathLike) -> Table:
+    """Read a CSV file (UTF-8, optional BOM) into text cells; blank lines are skipped.
+
+    Row lengths are not checked here: each format does that with :func:`check_row_lengths`.
+    """
+    shown = os.fspath(path)
+    p = Path(path)
+    if not p.exists():
+        raise InputFileError("no such file", file=shown)
+    if not p.is_file():
+        raise InputFileError("not a file", file=shown)
+    try:
+        text = p.read_bytes().decode("utf-8-sig")
+    except OSError as e:
+        raise InputFileError(f"cannot read: {e.strerror or e}", file=shown) from e
+    except UnicodeDecodeError as e:
+        raise InputFileError(f"not UTF-8 text (byte {e.start})", file=shown) from e
+    reader = csv.reader(io.StringIO(text))
+    header: list[str] | None = None
+    rows: list[list[str]] = []
+    lines: list[int] = []
+    try:
+        for cells in reader:
+            if not any(c.strip() for c in cells):
+                continue
+            if header is None:
+                header = [c.strip() for c in cells]
+                continue
+            rows.append(cells)
+            lines.append(reader.line_num)
+    except csv.Error as e:
+        raise InputFileError(f"malformed CSV: {e}", file=shown, row=reader.line_num) from e
+    if header is None:
+        raise InputFileError("empty file (no header row)", file=shown)
+    seen: set[str] = set()
+    for name in header:
+        key = name.lower()
+        if not name:
+            raise InputFileError("a header cell is empty", file=shown, row=1)
+        if key in seen:
+            raise InputFileError("column appears twice", file=shown, row=1, column=name)
+        seen.add(key)
+    if not rows:
+        raise InputFileError("no data rows after the header", file=shown, row=1)
+    return Table(shown, header, rows, lines)
+
+
+def check_row_lengths(table: Table, *, skip_short: bool = False) -> Table:
+    """Require every row to have as many cells as the header.
+
+    With ``skip_short``, rows with fewer cells are dropped (a take's truncated last line) and
+    only longer rows are an error.
+    """
+    n = len(table.header)
+    keep = []
+    for i, row in enumerate(table.rows):
+        if len(row) == n:
+            keep.append(i)
+        elif not (skip_short and len(row) < n):
+            raise InputFileError(
+                f"has {len(row)} cells, the header has {n}",
+                file=table.path,
+                row=table.line_numbers[i],
+            )
+    if len(keep) == len(table.rows):
+        return table
+    if not keep:
+        raise InputFileError("no complete data rows", file=table.path, row=1)
+    return Table(
+        table.path,
+        table.header,
+        [table.rows[i] for i in keep],
+        [table.line_numbers[i] for i in keep],
+    )
+
+
+def numeric_columns(table: Table, columns: list[int]) -> np.ndarray:
+    """Parse the given columns of every row as finite float64.
+
+    Returns
+    -------
+    (N, len(columns)) float64
+
+    Raises
+    ------
+    InputFileError
+        Naming the row and column of the first cell that is not a finite number.
+    """
+    cells = np.array([[r[c] for c in columns] for r in table.rows], dtype=object).reshape(
+        len(table.rows), len(columns)
+    )
+    try:
+        values = cells.astype(np.float64)
+    except ValueError:
+        for i, row in enumerate(cells):
+            for j, cell in enumerate(row):
+                try:
+                    float(cell)
+                except ValueError:
+                    raise InputFileError(
+                        f"{cell.strip()!r} is not a number" if cell.strip() else "empty cell",
+                        file=table.path,
+                        row=table.line_numbers[i],
+                        column=table.header[columns[j]],
+                    ) from None
+        raise  # unreachable: some cell failed above
+    bad = ~np.isfinite(values)
+    if bad.any():
+        i, j = (int(v) for v in np.argwhere(bad)[0])
+        raise InputFileError(
+            f"{table.rows[i][columns[j]].strip()!r} is not a finite number",
+            file=table.path,
+            row=table.line_numbers[i],
+            column=table.header[columns[j]],
+        )
+    return values
