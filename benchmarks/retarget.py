@@ -196,8 +196,8 @@ def main() -> dict[str, float]:
             ["| measurement | result | vs baseline | target |", "|---|---|---|---|", *lines]
         )
         new, n = re.subn(
-            r"(<!-- bench:retarget -->\n).*?(\n<!-- /bench:retarget -->)",
-            lambda m: m.group(1) + block + m.group(2),
+            r"(<!-- bench:retarget -->\n).*?(<!-- /bench:retarget -->)",
+            lambda m: m.group(1) + block + "\n" + m.group(2),
             text,
             flags=re.S,
         )
