@@ -19,7 +19,9 @@ def register(app: typer.Typer) -> None:
 def demo(
     out: Path = typer.Option(Path("out/demo"), "--out", help="Folder for the demo's outputs."),
 ) -> None:
-    """Retarget a built-in six-emotion performance (EMFACS prototypes as ARKit weights)."""
+    """Run the pipeline on built-in material: a six-emotion performance (EMFACS prototypes as
+    ARKit weights) retargeted onto the face board, and a simulated study analysed with the
+    paper's evaluation method."""
     report = run_demo(out)
     con = Console()
     table = Table(title="six-emotion performance on the mhx-panel face board (paper mapping)")
@@ -40,3 +42,14 @@ def demo(
     con.print(table)
     con.print(f"performance ({report.frames} frames, arkit52): {report.performance}")
     con.print(f"rig channels ({report.channels} columns):       {report.rig_csv}")
+    from facecast.demo.study import run_study_demo
+
+    study = run_study_demo(out / "study")
+    con.print(
+        f"\n[bold]evaluation[/bold] (the paper's method on a [yellow]simulated[/yellow] study: "
+        f"{study.respondents} respondents, {study.complete} complete; not real data)"
+    )
+    for pair, mean, low, high in study.jaccard:
+        con.print(f"  J({pair}) mean {mean:.3f}  [{low:.3f}, {high:.3f}]")
+    con.print(f"survey for LimeSurvey: {study.survey}")
+    con.print(f"report:                {study.report}")

@@ -8,7 +8,7 @@ import sys
 import typer
 
 from facecast import __version__
-from facecast.cli import demo, mapping, retarget
+from facecast.cli import demo, evaluation, mapping, retarget
 from facecast.errors import FacecastError
 
 app = typer.Typer(
@@ -38,6 +38,7 @@ def _root(
 
 retarget.register(app)
 mapping.register(app)
+evaluation.register(app)
 demo.register(app)
 
 

@@ -19,6 +19,7 @@ from typing import Any
 
 from facecast.channels import get_schema, schema_ids
 from facecast.errors import MappingError
+from facecast.textfiles import check_format, read_json
 
 __all__ = ["DEFAULT_STEPS", "Entry", "Mapping", "load_mapping", "mapping_ids"]
 
@@ -191,12 +192,7 @@ def _steps(raw: Any, path: str) -> dict[str, Any]:
 
 def parse_mapping(data: Any, path: str) -> Mapping:
     """Validate a mapping given as parsed JSON; ``path`` names it in errors."""
-    if not isinstance(data, dict):
-        raise _fail(path, "(top level)", "a mapping file is a JSON object")
-    if data.get("format") != FORMAT:
-        raise _fail(path, "format", f"expected {FORMAT!r}, got {data.get('format')!r}")
-    if data.get("version") != VERSION:
-        raise _fail(path, "version", f"unsupported mapping version {data.get('version')!r}")
+    check_format(data, path, FORMAT, VERSION, MappingError, "mapping file")
     mid = data.get("id")
     if not isinstance(mid, str) or not mid:
         raise _fail(path, "id", "must be a non-empty string")
@@ -262,13 +258,5 @@ def load_mapping(mapping: str | os.PathLike) -> Mapping:
     if name in mapping_ids():
         text = resources.files("facecast.retarget").joinpath("presets", f"{name}.json")
         return parse_mapping(json.loads(text.read_text("utf-8")), f"{name} (built-in mapping)")
-    p = Path(name)
-    if not p.is_file():
-        raise MappingError(f"no such mapping (presets: {', '.join(mapping_ids())})", file=name)
-    try:
-        data = json.loads(p.read_text("utf-8"))
-    except (OSError, UnicodeDecodeError) as e:
-        raise MappingError(f"cannot read: {e}", file=name) from e
-    except ValueError as e:
-        raise MappingError(f"not valid JSON: {e}", file=name) from e
-    return parse_mapping(data, name)
+    missing = f"no such mapping (presets: {', '.join(mapping_ids())})"
+    return parse_mapping(read_json(name, MappingError, missing), name)

@@ -14,12 +14,12 @@ import os
 from dataclasses import dataclass, field
 from functools import cached_property
 from importlib import resources
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from facecast.errors import RigError
+from facecast.textfiles import check_format, read_json
 
 __all__ = ["Bone", "Control", "ControlRig", "Driver", "Property", "load_rig", "rig_ids"]
 
@@ -150,12 +150,7 @@ def _range(path: str, where: str, value: Any) -> tuple[float, float]:
 
 
 def _parse(data: Any, path: str) -> ControlRig:
-    if not isinstance(data, dict):
-        raise _fail(path, "(top level)", "a rig file is a JSON object")
-    if data.get("format") != FORMAT:
-        raise _fail(path, "format", f"expected {FORMAT!r}, got {data.get('format')!r}")
-    if data.get("version") != VERSION:
-        raise _fail(path, "version", f"unsupported rig file version {data.get('version')!r}")
+    check_format(data, path, FORMAT, VERSION, RigError, "rig file")
     rid = data.get("id")
     if not isinstance(rid, str) or not rid:
         raise _fail(path, "id", "must be a non-empty string")
@@ -252,18 +247,6 @@ def load_rig(rig: str | os.PathLike) -> ControlRig:
     if text_path in rig_ids():
         res = resources.files("facecast.rig").joinpath("data", f"{text_path}.json")
         text, shown = res.read_text("utf-8"), f"{text_path} (built-in rig)"
-    else:
-        p = Path(text_path)
-        if not p.is_file():
-            known = ", ".join(rig_ids())
-            raise RigError(f"no such rig (built-in rigs: {known})", file=text_path)
-        try:
-            text = p.read_text("utf-8")
-        except (OSError, UnicodeDecodeError) as e:
-            raise RigError(f"cannot read: {e}", file=text_path) from e
-        shown = text_path
-    try:
-        data = json.loads(text)
-    except ValueError as e:
-        raise RigError(f"not valid JSON: {e}", file=shown) from e
-    return _parse(data, shown)
+        return _parse(json.loads(text), shown)
+    missing = f"no such rig (built-in rigs: {', '.join(rig_ids())})"
+    return _parse(read_json(text_path, RigError, missing), text_path)

@@ -9,11 +9,11 @@ import csv
 import io
 import os
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from facecast.errors import InputFileError
+from facecast.textfiles import read_text
 
 __all__ = ["Table", "check_row_lengths", "numeric_columns", "read_table"]
 
@@ -34,17 +34,7 @@ def read_table(path: str | os.PathLike) -> Table:
     Row lengths are not checked here: each format does that with :func:`check_row_lengths`.
     """
     shown = os.fspath(path)
-    p = Path(path)
-    if not p.exists():
-        raise InputFileError("no such file", file=shown)
-    if not p.is_file():
-        raise InputFileError("not a file", file=shown)
-    try:
-        text = p.read_bytes().decode("utf-8-sig")
-    except OSError as e:
-        raise InputFileError(f"cannot read: {e.strerror or e}", file=shown) from e
-    except UnicodeDecodeError as e:
-        raise InputFileError(f"not UTF-8 text (byte {e.start})", file=shown) from e
+    text = read_text(path)
     reader = csv.reader(io.StringIO(text))
     header: list[str] | None = None
     rows: list[list[str]] = []

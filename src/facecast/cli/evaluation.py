@@ -1,0 +1,183 @@
+"""``facecast eval``: the paper's evaluation method — survey, import, tables, Jaccard, report."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from facecast.errors import FacecastError
+from facecast.evaluation.design import load_design, paper_design
+from facecast.evaluation.io import read_responses
+from facecast.evaluation.limesurvey import write_limesurvey_export, write_survey
+from facecast.evaluation.simulate import simulate_study
+from facecast.evaluation.tablefile import read_table_csv
+from facecast.evaluation.tables import IDEAL, build_tables, jaccard
+
+# The report (scipy.stats, matplotlib) is imported by its command only, to keep start-up fast.
+
+eval_app = typer.Typer(
+    help="The paper's evaluation method: survey, LimeSurvey round trip, tables, Jaccard, report.",
+    no_args_is_help=True,
+)
+
+DESIGN = typer.Option(..., "--design", "-d", help="Study design file (JSON).")
+
+
+def register(app: typer.Typer) -> None:
+    """Add the command group to ``app``."""
+    app.add_typer(eval_app, name="eval")
+
+
+def _out(path: Path) -> Path:
+    if not path.parent.is_dir():
+        raise FacecastError("the output folder does not exist", file=str(path))
+    return path
+
+
+@eval_app.command("design")
+def design_cmd(
+    output: Path = typer.Option(..., "-o", "--output", help="Design file to write."),
+    videos: str = typer.Option("videos", help="Folder the video files are in."),
+) -> None:
+    """Write the paper's study design (54 videos: 6 reference, 24 live, 24 rendered) to edit."""
+    path = paper_design(videos).save(_out(output))
+    Console(stderr=True).print(f"wrote {path}")
+
+
+@eval_app.command("survey")
+def survey_cmd(
+    design: Path = typer.Argument(..., help="Study design file."),
+    output: Path = typer.Option(..., "-o", "--output", help="LimeSurvey TSV structure (.txt)."),
+) -> None:
+    """Generate the survey as LimeSurvey's tab-separated import file (one random page per video)."""
+    d = load_design(design)
+    path = write_survey(d, output)
+    Console(stderr=True).print(
+        f"wrote {path}: {len(d.stimuli)} video pages (random_group VIDEOS) + 3 introduction pages"
+    )
+
+
+@eval_app.command("import")
+def import_cmd(
+    responses: Path = typer.Argument(..., help="LimeSurvey response export (CSV) or long CSV."),
+    design: Path = DESIGN,
+    output: Path = typer.Option(..., "-o", "--output", help="Study file to write (JSON)."),
+    allow_extra: bool = typer.Option(
+        False, help="Ignore export columns that are not codes of the design."
+    ),
+) -> None:
+    """Import responses into a study file (all or nothing: nothing is written on an error)."""
+    study = read_responses(responses, design, allow_extra=allow_extra)
+    path = study.save(_out(output))
+    Console(stderr=True).print(
+        f"{len(study.respondents)} respondents ({int(study.complete.sum())} complete), "
+        f"{study.n_ratings} ratings -> {path}"
+    )
+
+
+@eval_app.command("simulate")
+def simulate_cmd(
+    design: Path = DESIGN,
+    output: Path = typer.Option(..., "-o", "--output", help="LimeSurvey-style export to write."),
+    respondents: int = typer.Option(96, min=2),
+    complete: int = typer.Option(30, min=0),
+    seed: int = typer.Option(0),
+) -> None:
+    """Write simulated responses (NOT real data) as a LimeSurvey export, to try the analysis."""
+    d = load_design(design)
+    study = simulate_study(
+        d, np.random.default_rng(seed), respondents=respondents, complete=min(complete, respondents)
+    )
+    path = write_limesurvey_export(study, _out(output))
+    Console(stderr=True).print(f"wrote {path} (simulated, seed {seed})")
+
+
+@eval_app.command("tables")
+def tables_cmd(
+    responses: Path = typer.Argument(..., help="Study file, LimeSurvey export or long CSV."),
+    design: Path = typer.Option(None, "--design", "-d", help="Design (needed for CSV responses)."),
+    raw: bool = typer.Option(False, help="Show raw counts instead of normalised tables."),
+) -> None:
+    """Print the contingency tables (Table 2 style) per intended emotion and video type."""
+    study = read_responses(responses, design)
+    tables = build_tables(study)
+    d = study.design
+    con = Console()
+    for emotion in d.emotion_names:
+        for kind in [*d.types, IDEAL]:
+            t = tables.table(kind, emotion, raw=raw and kind != IDEAL)
+            shown = "raw" if raw or kind == d.normalise_to else "normalised"
+            table = Table(title=f"{emotion} videos, {kind} ({shown})")
+            table.add_column("")
+            for level in d.levels:
+                table.add_column(str(level), justify="right")
+            digits = 0 if shown == "raw" or kind == IDEAL else 2
+            for name, row in zip(d.emotion_names, t, strict=True):
+                table.add_row(name[:3].title(), *(f"{v:.{digits}f}" for v in row))
+            con.print(table)
+
+
+@eval_app.command("jaccard")
+def jaccard_cmd(
+    a: Path = typer.Argument(..., help="First table (CSV, numbers only or with labels)."),
+    b: Path = typer.Argument(..., help="Second table, same shape."),
+) -> None:
+    """Generalised Jaccard J = Σmin/Σmax of two tables, to 6 decimals."""
+    x, y = read_table_csv(a), read_table_csv(b)
+    if x.shape != y.shape:
+        raise FacecastError(f"tables differ in shape: {x.shape} and {y.shape}", file=str(b))
+    typer.echo(f"{float(jaccard(x, y)):.6f}")
+
+
+@eval_app.command("report")
+def report_cmd(
+    responses: Path = typer.Argument(..., help="Study file, LimeSurvey export or long CSV."),
+    design: Path = typer.Option(None, "--design", "-d", help="Design (needed for CSV responses)."),
+    output: Path = typer.Option(..., "-o", "--output", help="HTML report to write."),
+    as_json: bool = typer.Option(False, "--json", help="Also print every number as JSON."),
+    resamples: int = typer.Option(2000, min=100, help="Bootstrap resamples of respondents."),
+    ci: str = typer.Option("bca", help="Interval method: bca, basic or percentile."),
+    seed: int = typer.Option(0, help="Seed of the bootstrap."),
+    screen_rule: str = typer.Option(
+        "word_in_top", help="word_in_top, word_is_unique_top, word_is_intended."
+    ),
+    screen_min_share: float = typer.Option(0.5, help="Flag respondents below this consistency."),
+    exclude_flagged: bool = typer.Option(False, help="Drop flagged respondents from the analysis."),
+    tost_margin: float = typer.Option(0.5, help="Equivalence margin in rating points."),
+    allow_extra: bool = typer.Option(
+        False, help="Ignore export columns that are not design codes."
+    ),
+) -> None:
+    """Analyse a study into an HTML report (+ report.json and CSV tables beside it)."""
+    if ci not in ("bca", "basic", "percentile"):
+        raise FacecastError(f"--ci must be bca, basic or percentile, not {ci!r}")
+    if screen_rule not in ("word_in_top", "word_is_unique_top", "word_is_intended"):
+        raise FacecastError(f"unknown --screen-rule {screen_rule!r}")
+    from facecast.evaluation.report import ReportOptions, write_report
+
+    study = read_responses(responses, design, allow_extra=allow_extra)
+    options = ReportOptions(
+        n_resamples=resamples,
+        ci_method=ci,
+        seed=seed,
+        screen_rule=screen_rule,
+        screen_min_share=screen_min_share,
+        exclude_flagged=exclude_flagged,
+        tost_margin=tost_margin,
+    )
+    data, paths = write_report(study, _out(output), options)
+    if as_json:
+        typer.echo(json.dumps(data, indent=1))
+    con = Console(stderr=True)
+    for row in data["jaccard"]:
+        pair = " vs ".join(row["pair"])
+        con.print(
+            f"J({pair}) mean {row['mean']:.3f} "
+            f"[{row['ci_low']['mean']:.3f}, {row['ci_high']['mean']:.3f}]"
+        )
+    con.print("wrote " + ", ".join(str(p) for p in paths))

@@ -1,0 +1,94 @@
+"""One contingency table as a CSV file: numbers only, or with the paper's row and level labels.
+
+Accepted layouts (comma-separated): an R × L block of numbers; or the same with a header row
+(``,0,1,2,3,4,5``) and/or a first column of row labels (``Hap``, ``Ang``, …).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+
+from facecast.errors import InputFileError
+from facecast.textfiles import read_text
+
+__all__ = ["read_table_csv", "write_table_csv"]
+
+
+def _is_number(cell: str) -> bool:
+    try:
+        float(cell)
+    except ValueError:
+        return False
+    return True
+
+
+def read_table_csv(path: str | os.PathLike) -> np.ndarray:
+    """Read one table.
+
+    Returns
+    -------
+    (R, L) float64, non-negative and finite
+
+    Raises
+    ------
+    InputFileError
+        Naming the row and column of a bad cell, or a ragged or empty table.
+    """
+    shown = os.fspath(path)
+    text = read_text(path)
+    reader = csv.reader(io.StringIO(text))
+    rows = [(reader.line_num, [c.strip() for c in r]) for r in reader if any(c.strip() for c in r)]
+    if not rows:
+        raise InputFileError("empty file", file=shown)
+    first_line, first = rows[0]
+    if not first[0] or not all(_is_number(c) for c in first[1:]):
+        rows = rows[1:]  # a header row of level labels (empty corner cell, or text labels)
+    if not rows:
+        raise InputFileError("no table rows after the header", file=shown, row=first_line)
+    labelled = not _is_number(rows[0][1][0]) if rows[0][1] else False
+    values = []
+    width = None
+    for line, cells in rows:
+        cells = cells[1:] if labelled else cells
+        if width is None:
+            width = len(cells)
+        if len(cells) != width:
+            raise InputFileError(
+                f"has {len(cells)} values, the first row {width}", file=shown, row=line
+            )
+        row = []
+        for j, cell in enumerate(cells):
+            col = str(j + 1 + labelled)
+            try:
+                v = float(cell)
+            except ValueError:
+                raise InputFileError(
+                    f"{cell!r} is not a number", file=shown, row=line, column=col
+                ) from None
+            if not math.isfinite(v) or v < 0:
+                raise InputFileError(
+                    f"{cell!r} is not a finite non-negative count", file=shown, row=line, column=col
+                )
+            row.append(v)
+        values.append(row)
+    return np.array(values, dtype=np.float64)
+
+
+def write_table_csv(
+    table: np.ndarray, path: str | os.PathLike, rows: list[str], levels: list[int]
+) -> Path:
+    """Write one table with row and level labels."""
+    out = io.StringIO()
+    w = csv.writer(out, lineterminator="\n")
+    w.writerow(["", *levels])
+    for label, values in zip(rows, table, strict=True):
+        w.writerow([label, *(f"{v:.6g}" for v in values)])
+    path = Path(path)
+    path.write_text(out.getvalue(), encoding="utf-8")
+    return path

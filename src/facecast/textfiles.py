@@ -1,0 +1,67 @@
+"""Reading user files as text or JSON, with one-line errors that name the file."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+from facecast.errors import FacecastError, InputFileError
+
+__all__ = ["check_format", "read_json", "read_text"]
+
+
+def read_text(
+    path: str | os.PathLike,
+    error: type[FacecastError] = InputFileError,
+    missing: str = "no such file",
+) -> str:
+    """The file decoded as UTF-8 (a BOM is dropped).
+
+    Raises
+    ------
+    FacecastError
+        Of class ``error``: the file is missing (message ``missing``), is a folder, cannot be
+        read, or is not UTF-8.
+    """
+    shown = os.fspath(path)
+    p = Path(path)
+    if not p.exists():
+        raise error(missing, file=shown)
+    if not p.is_file():
+        raise error("not a file", file=shown)
+    try:
+        return p.read_bytes().decode("utf-8-sig")
+    except OSError as e:
+        raise error(f"cannot read: {e.strerror or e}", file=shown) from e
+    except UnicodeDecodeError as e:
+        raise error(f"not UTF-8 text (byte {e.start})", file=shown) from e
+
+
+def read_json(
+    path: str | os.PathLike,
+    error: type[FacecastError] = InputFileError,
+    missing: str = "no such file",
+) -> Any:
+    """The file parsed as JSON; errors as :func:`read_text`, plus invalid JSON."""
+    text = read_text(path, error, missing)
+    try:
+        return json.loads(text)
+    except ValueError as e:
+        raise error(f"not valid JSON: {e}", file=os.fspath(path)) from e
+
+
+def check_format(
+    data: Any, path: str, fmt: str, version: int, error: type[FacecastError], what: str
+) -> dict:
+    """Require a JSON object whose ``format`` is ``fmt`` and ``version`` is ``version``."""
+    if not isinstance(data, dict):
+        raise error(f"a {what} is a JSON object", file=path, column="(top level)")
+    if data.get("format") != fmt:
+        raise error(f"expected {fmt!r}, got {data.get('format')!r}", file=path, column="format")
+    if data.get("version") != version:
+        raise error(
+            f"unsupported {what} version {data.get('version')!r}", file=path, column="version"
+        )
+    return data
