@@ -19,6 +19,7 @@ def test_schema_sizes_and_anchor_positions():
         "arkit52": 52,
         "mediapipe52": 52,
         "livelinkface61": 61,
+        "openseeface16": 16,
     }
     fs48, fs51 = get_schema("faceshift48").channels, get_schema("faceshift51").channels
     assert fs48[19:24] == ("JawFwd", "JawLeft", "JawOpen", "JawChew", "JawRight")

@@ -8,7 +8,7 @@ import sys
 import typer
 
 from facecast import __version__
-from facecast.cli import demo, evaluation, mapping, retarget
+from facecast.cli import capture, demo, evaluation, mapping, retarget
 from facecast.errors import FacecastError
 
 app = typer.Typer(
@@ -37,6 +37,7 @@ def _root(
 
 
 retarget.register(app)
+capture.register(app)
 mapping.register(app)
 evaluation.register(app)
 demo.register(app)

@@ -1,15 +1,58 @@
-"""Frame files by content: a registry of readers keyed by what the header row shows."""
+"""Frame files: readers chosen by file ending (binary formats) or by the header row (CSVs)."""
 
 from __future__ import annotations
 
 import os
 from collections.abc import Callable
+from pathlib import Path
 
+from facecast.errors import DecodeError, FacecastError, InputFileError
 from facecast.frames import FrameBatch
-from facecast.sources import genericcsv, livelinkface
+from facecast.sources import faceshift, genericcsv, livelinkface
+from facecast.sources.frame import frames_to_batch
 from facecast.sources.tabular import Table, read_table
 
-__all__ = ["FILE_READERS", "read_frames"]
+__all__ = ["FILE_READERS", "FILE_SUFFIXES", "read_frames"]
+
+
+def _read_take(path: str | os.PathLike) -> FrameBatch:
+    from facecast.takes import load_take
+
+    try:
+        return load_take(path).frames
+    except FacecastError as e:
+        raise InputFileError(e.message, file=os.fspath(path)) from e
+
+
+def _read_gesichter(path: str | os.PathLike) -> FrameBatch:
+    decoder, frames = livelinkface.LiveLinkFaceDecoder(), []
+    for i, packet in enumerate(livelinkface.read_gesichter(path)):
+        try:
+            frames += decoder.frames(packet)
+        except DecodeError as e:
+            raise InputFileError(f"record {i + 1}: {e}", file=os.fspath(path)) from e
+    if not frames:
+        raise InputFileError("no frames", file=os.fspath(path))
+    batch = frames_to_batch(frames)
+    order = batch.time.argsort(kind="stable")  # datagrams may arrive out of order
+    batch = batch.select(order)
+    return FrameBatch(
+        time=batch.time - batch.time[0],
+        weights=batch.weights,
+        schema=batch.schema,
+        head_rotation=batch.head_rotation,
+        eyes=batch.eyes,
+        source={"format": "llv-gesichter", "file": os.fspath(path)},
+    )
+
+
+#: file ending → reader, for formats recognised by their name
+FILE_SUFFIXES: dict[str, Callable[[str | os.PathLike], FrameBatch]] = {
+    ".fsb": faceshift.read_fsb,
+    ".fctake": _read_take,
+    ".journal": _read_take,
+    ".gesichter": _read_gesichter,
+}
 
 #: (format name, recognises the header row, frames from the parsed table); first match wins.
 FILE_READERS: tuple[tuple[str, Callable[[list[str]], bool], Callable[[Table], FrameBatch]], ...] = (
@@ -19,15 +62,20 @@ FILE_READERS: tuple[tuple[str, Callable[[list[str]], bool], Callable[[Table], Fr
 
 
 def read_frames(path: str | os.PathLike) -> FrameBatch:
-    """Read any supported frame file (Live Link Face take CSV or generic frame CSV).
+    """Read any supported frame file: a take (``.fctake``, or the ``.journal`` of an interrupted
+    recording), a FaceShift ``.fsb`` clip, an LLV ``.gesichter`` recording, a Live Link Face take
+    CSV or a generic frame CSV.
 
     Raises
     ------
     InputFileError
         The file is missing, empty or malformed; the message names file, row and column.
     """
+    reader = FILE_SUFFIXES.get(Path(path).suffix.lower())
+    if reader is not None:
+        return reader(path)
     table = read_table(path)
-    for _name, recognises, reader in FILE_READERS:
+    for _name, recognises, parse in FILE_READERS:
         if recognises(table.header):
-            return reader(table)
+            return parse(table)
     raise AssertionError("the generic reader accepts every header")

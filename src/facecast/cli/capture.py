@@ -1,0 +1,197 @@
+"""``facecast listen``, ``record``, ``send`` and ``export``: live capture from trackers."""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+import typer
+from rich.console import Console
+from rich.live import Live
+from rich.table import Table
+
+from facecast.errors import FacecastError
+from facecast.sources.registry import SOURCES
+from facecast.sources.send import PROTOCOLS
+from facecast.sources.transport import Receiver
+
+SOURCE_HELP = "Source: " + ", ".join([*SOURCES, "mediapipe"])
+PROTOCOL_HELP = "Protocol: " + ", ".join(PROTOCOLS)
+
+
+def register(app: typer.Typer) -> None:
+    """Add the commands to ``app``."""
+    app.command("listen")(listen)
+    app.command("record")(record_cmd)
+    app.command("send")(send)
+    app.command("export")(export)
+
+
+def _source(name: str) -> str:
+    if name not in SOURCES:
+        raise FacecastError(f"unknown source {name!r} (sources: {', '.join(SOURCES)})")
+    return name
+
+
+def _receiver(source: str, port: int | None, host: str | None, listen_host: str, allow: str | None):
+    spec = SOURCES[_source(source)]
+    where = (host or "127.0.0.1") if spec.transport == "tcp-client" else listen_host
+    allowed = None if allow is None else [a for a in allow.split(",") if a.strip()]
+    return Receiver(spec, port=port, host=where, allow=allowed)
+
+
+def _angles(q) -> tuple[float, float, float]:
+    w, x, y, z = q
+    yaw = math.degrees(math.atan2(2 * (x * z + w * y), 1 - 2 * (x * x + y * y)))
+    pitch = math.degrees(math.asin(max(-1.0, min(1.0, -2 * (y * z - w * x)))))
+    roll = math.degrees(math.atan2(2 * (x * y + w * z), 1 - 2 * (x * x + z * z)))
+    return yaw, pitch, roll
+
+
+def _view(rx: Receiver, extra: str = "") -> Table:
+    from facecast.channels import get_schema
+
+    s = rx.stats
+    t = Table(title=f"facecast: {rx.spec.name} on {rx.host}:{rx.port} {extra}".strip())
+    t.add_column("")
+    t.add_column("")
+    latest = rx.latest()
+    t.add_row("rate", f"{s.rate:.0f} frames/s")
+    t.add_row("frames / packets", f"{s.frames} / {s.packets}")
+    t.add_row(
+        "decode errors", f"{s.decode_errors}" + (f"  ({s.last_error})" if s.last_error else "")
+    )
+    t.add_row("drops / rejected", f"{s.drops} / {s.rejected}")
+    jit = s.jitter_ms
+    t.add_row("jitter", "—" if math.isnan(jit) else f"{jit:.2f} ms")
+    if latest is not None:
+        _, f = latest
+        yaw, pitch, roll = _angles(f.head_rotation)
+        t.add_row("tracked", "yes" if f.tracked else "NO")
+        t.add_row("head yaw/pitch/roll", f"{yaw:+.1f}° {pitch:+.1f}° {roll:+.1f}°")
+        names = get_schema(f.schema).channels
+        top = np.argsort(-np.abs(f.weights))[:6]
+        t.add_row("most active", ", ".join(f"{names[i]} {f.weights[i]:.2f}" for i in top))
+    else:
+        t.add_row("waiting", "no frame yet")
+    return t
+
+
+def listen(
+    source: str = typer.Option(..., "--source", "-s", help=SOURCE_HELP),
+    port: int = typer.Option(None, "--port", "-p", help="Port (default: the source's own)."),
+    listen_host: str = typer.Option(
+        "127.0.0.1", help="Interface to listen on (0.0.0.0 for a phone on the LAN)."
+    ),
+    host: str = typer.Option(None, help="Tracker host for --source faceshift (TCP client)."),
+    allow: str = typer.Option(None, help="Comma-separated sender addresses to accept."),
+    duration: float = typer.Option(None, help="Stop after this many seconds (default: Ctrl-C)."),
+) -> None:
+    """Show a live view of a tracker: rate, tracking, head angles, active channels, errors."""
+    rx = _receiver(source, port, host, listen_host, allow)
+    con = Console()
+    start = time.monotonic()
+    with rx, Live(_view(rx), console=con, refresh_per_second=4, transient=False) as live:
+        try:
+            while duration is None or time.monotonic() - start < duration:
+                time.sleep(0.25)
+                live.update(_view(rx))
+        except KeyboardInterrupt:
+            pass
+    con.print(f"stopped: {rx.stats.frames} frames, {rx.stats.decode_errors} decode errors")
+
+
+def record_cmd(
+    source: str = typer.Option(..., "--source", "-s", help=SOURCE_HELP),
+    output: Path = typer.Option(..., "-o", "--output", help="Take file to write (.fctake)."),
+    port: int = typer.Option(None, "--port", "-p", help="Port (default: the source's own)."),
+    duration: float = typer.Option(None, help="Seconds to record."),
+    frames: int = typer.Option(None, help="Frames to record."),
+    listen_host: str = typer.Option("127.0.0.1", help="Interface to listen on."),
+    host: str = typer.Option(None, help="Tracker host for --source faceshift (TCP client)."),
+    allow: str = typer.Option(None, help="Comma-separated sender addresses to accept."),
+    performer: str = typer.Option("", help="Performer name stored in the take."),
+    video: str = typer.Option(None, help="mediapipe only: video file, or a camera index (0)."),
+    model: Path = typer.Option(None, help="mediapipe only: face_landmarker.task model file."),
+) -> None:
+    """Record every received frame into a take (journaled: a crash loses at most ~0.5 s)."""
+    from facecast.sources.record import record
+
+    if source == "mediapipe":
+        _record_video(video, model, output, frames, performer)
+        return
+    if duration is None and frames is None:
+        raise FacecastError("give --duration SECONDS or --frames N")
+    rx = _receiver(source, port, host, listen_host, allow)
+    err = Console(stderr=True)
+    with rx:
+        err.print(f"recording {rx.spec.name} on {rx.host}:{rx.port} -> {output}")
+        try:
+            result = record(
+                rx, output, duration=duration, frames=frames, meta={"performer": performer}
+            )
+        except KeyboardInterrupt:
+            raise FacecastError(
+                "interrupted; the journal beside the take keeps what arrived"
+            ) from None
+    s = result.stats
+    err.print(
+        f"{result.frames} frames ({result.take.frames.schema.id}), {s['decode_errors']} decode "
+        f"errors, {s['drops']} drops, {s['rejected']} rejected -> {result.path}"
+    )
+
+
+def send(
+    input: Path = typer.Argument(..., help="Take, .fsb, .gesichter or frame CSV to send."),
+    protocol: str = typer.Option(..., "--protocol", help=PROTOCOL_HELP),
+    port: int = typer.Option(None, "--port", "-p", help="Port (default: the protocol's own)."),
+    host: str = typer.Option(
+        "127.0.0.1", help="Receiver host (UDP), or where to listen (faceshift)."
+    ),
+    rate: str = typer.Option(
+        "real", help="real: the frames' own timing; max: as fast as possible."
+    ),
+    mode: str = typer.Option("server", help="faceshift only: server (as Studio) or client."),
+) -> None:
+    """Stream frames to a receiver in a tracker protocol (the demo's tracker, a test peer)."""
+    from facecast.sources import read_frames
+    from facecast.sources.send import send_frames
+
+    batch = read_frames(input)
+    result = send_frames(batch, protocol, port, host, rate, mode)
+    Console(stderr=True).print(
+        f"sent {result.frames} frames as {protocol} in {result.seconds:.2f} s"
+    )
+
+
+def export(
+    take: Path = typer.Argument(..., help="Take (.fctake or an interrupted recording's .journal)."),
+    output: Path = typer.Option(..., "-o", "--output", help="CSV to write."),
+    raw: bool = typer.Option(False, "--raw", help="The raw stream (required for now)."),
+) -> None:
+    """Export a take's raw stream as CSV (time, tracked, head, eyes, then its channels)."""
+    from facecast.export.rawcsv import write_raw_csv
+    from facecast.takes import load_take
+
+    if not raw:
+        raise FacecastError("only --raw export exists so far (baked curves come with editing)")
+    t = load_take(take)
+    path = write_raw_csv(t, output)
+    Console(stderr=True).print(f"{len(t)} frames ({t.frames.schema.id}) -> {path}")
+
+
+def _record_video(video, model, output: Path, frames: int | None, performer: str) -> None:
+    from facecast.sources.mediapipe import check_model, read_video
+    from facecast.takes import Take
+
+    check_model(model)
+    if video is None:
+        raise FacecastError("--source mediapipe needs --video FILE (or a camera index, e.g. 0)")
+    batch = read_video(int(video) if video.isdigit() else video, model, frames)
+    take = Take.from_frames(
+        batch, meta={"source": "mediapipe", "video": video, "performer": performer}
+    )
+    take.save(output)
+    Console(stderr=True).print(f"{len(take)} frames (mediapipe52) -> {output}")

@@ -1,0 +1,29 @@
+"""A take's raw stream as CSV: ``time,tracked,head_qw,head_qx,head_qy,head_qz,eye_l_pitch,
+eye_l_yaw,eye_r_pitch,eye_r_yaw`` then the source schema's channels in the schema's order."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from facecast.export.tablecsv import write_csv_table
+from facecast.takes import Take
+
+__all__ = ["RAW_COLUMNS", "write_raw_csv"]
+
+RAW_COLUMNS = (
+    "time", "tracked", "head_qw", "head_qx", "head_qy", "head_qz",
+    "eye_l_pitch", "eye_l_yaw", "eye_r_pitch", "eye_r_yaw",
+)  # fmt: skip
+
+
+def write_raw_csv(take: Take, path: str | os.PathLike) -> Path:
+    """Write the raw frames of ``take`` (atomically)."""
+    f = take.frames
+    table = np.column_stack(
+        [f.time, f.tracked, f.head_rotation, f.eyes, f.weights.astype(np.float64)]
+    )
+    fmt = ["%.6f", "%d"] + ["%.9g"] * (8 + len(f.channels))
+    return write_csv_table(path, [*RAW_COLUMNS, *f.channels], table, fmt)
