@@ -78,5 +78,9 @@ class DecodeError(FacecastError):
     """A packet or message that cannot be decoded; receivers count it and go on."""
 
 
+class StreamOutOfStep(DecodeError):
+    """A byte stream (TCP) lost its framing; the connection must be dropped and reopened."""
+
+
 class TakeError(FacecastError):
     """A take file that cannot be read or written."""

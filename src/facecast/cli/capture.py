@@ -154,13 +154,14 @@ def send(
         "real", help="real: the frames' own timing; max: as fast as possible."
     ),
     mode: str = typer.Option("server", help="faceshift only: server (as Studio) or client."),
+    speed: float = typer.Option(1.0, help="With --rate real: play this many times faster."),
 ) -> None:
     """Stream frames to a receiver in a tracker protocol (the demo's tracker, a test peer)."""
     from facecast.sources import read_frames
     from facecast.sources.send import send_frames
 
     batch = read_frames(input)
-    result = send_frames(batch, protocol, port, host, rate, mode)
+    result = send_frames(batch, protocol, port, host, rate, mode, speed=speed)
     Console(stderr=True).print(
         f"sent {result.frames} frames as {protocol} in {result.seconds:.2f} s"
     )

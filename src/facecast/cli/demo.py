@@ -40,8 +40,13 @@ def demo(
             f"{row.jaw:+.2f}",
         )
     con.print(table)
-    con.print(f"performance ({report.frames} frames, arkit52): {report.performance}")
-    con.print(f"rig channels ({report.channels} columns):       {report.rig_csv}")
+    s = report.stats
+    con.print(f"performance ({report.sent} frames, arkit52):       {report.performance}")
+    con.print(
+        f"streamed as Live Link Face over loopback, recorded: {report.frames} frames, "
+        f"{s['decode_errors']} errors, {s['drops']} drops -> {report.take}"
+    )
+    con.print(f"rig channels ({report.channels} columns):             {report.rig_csv}")
     from facecast.demo.study import run_study_demo
 
     study = run_study_demo(out / "study")

@@ -1,15 +1,21 @@
-"""The demo pipeline: generate the performance, write it, retarget the file, summarise."""
+"""The demo pipeline: generate the performance, stream it over loopback in the Live Link Face
+protocol, record it into a take, retarget the take, summarise."""
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from facecast.demo.performance import six_emotions
+from facecast.errors import FacecastError
 from facecast.export.framecsv import write_frames_csv
 from facecast.pipeline import retarget_file
+from facecast.sources.record import journal_path, record
+from facecast.sources.send import send_frames
+from facecast.sources.transport import Receiver
 
 __all__ = ["DemoReport", "EmotionRow", "run_demo"]
 
@@ -30,10 +36,35 @@ class DemoReport:
     """Where the demo wrote its outputs and what the face board did."""
 
     performance: Path
+    take: Path
     rig_csv: Path
     frames: int
+    sent: int
+    stats: dict
     channels: int
     rows: list[EmotionRow]
+
+
+def stream_and_record(batch, take_path: Path, speed: float = 4.0) -> tuple[Path, dict]:
+    """Send ``batch`` over loopback as Live Link Face packets and record them into a take."""
+    for p in (take_path, journal_path(take_path)):
+        p.unlink(missing_ok=True)
+    errors: list[Exception] = []
+    with Receiver("livelinkface", port=0) as rx:
+
+        def sender() -> None:
+            try:
+                send_frames(batch, "livelinkface", rx.port, rate="real", speed=speed)
+            except FacecastError as e:
+                errors.append(e)
+
+        thread = threading.Thread(target=sender, name="facecast-demo-sender")
+        thread.start()
+        result = record(rx, take_path, frames=len(batch), duration=60.0, meta={"performer": "demo"})
+        thread.join()
+    if errors:
+        raise errors[0]
+    return result.path, result.stats
 
 
 def run_demo(out: str | Path, *, top: int = 4) -> DemoReport:
@@ -42,7 +73,8 @@ def run_demo(out: str | Path, *, top: int = 4) -> DemoReport:
     out.mkdir(parents=True, exist_ok=True)
     batch, segments = six_emotions()
     perf = write_frames_csv(batch, out / "performance_arkit52.csv")
-    result = retarget_file(perf, out / "rig_mhx-panel.csv", "paper")
+    take, stats = stream_and_record(batch, out / "take_livelinkface.fctake")
+    result = retarget_file(take, out / "rig_mhx-panel.csv", "paper")
     frames = result.rig_frames
     n_ctrl = frames.rig.n_control_channels
     rows = []
@@ -59,4 +91,6 @@ def run_demo(out: str | Path, *, top: int = 4) -> DemoReport:
                 jaw=float(frames.column("Jaw.rot_z")[i]),
             )
         )
-    return DemoReport(perf, result.output, len(frames), len(frames.channels), rows)
+    return DemoReport(
+        perf, take, result.output, len(frames), len(batch), stats, len(frames.channels), rows
+    )

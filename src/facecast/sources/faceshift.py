@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from facecast.channels import get_schema
-from facecast.errors import DecodeError, InputFileError
+from facecast.errors import DecodeError, InputFileError, StreamOutOfStep
 from facecast.frames import FrameBatch
 from facecast.sources.frame import Frame, frames_to_batch
 
@@ -279,7 +279,7 @@ class MessageStream:
 
     Raises
     ------
-    DecodeError
+    StreamOutOfStep
         When a header announces more than :data:`MAX_MESSAGE` bytes: the stream is out of step
         and the connection should be dropped (the buffer is cleared).
     """
@@ -301,7 +301,7 @@ class MessageStream:
             _msg_id, _v, size = HEADER.unpack_from(buf, pos)
             if size > MAX_MESSAGE:
                 self._buf = bytearray()
-                raise DecodeError(f"message size {size} is over the cap: stream out of step")
+                raise StreamOutOfStep(f"message size {size} is over the cap: stream out of step")
             end = pos + HEADER.size + size
             if end > len(buf):
                 break

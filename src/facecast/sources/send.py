@@ -112,15 +112,13 @@ class SendResult:
     names_requested: bool = False
 
 
-def _pace(times: np.ndarray, rate: str):
+def _pace(times: np.ndarray, rate: str, speed: float = 1.0):
     start = time.perf_counter()
-    for i, t in enumerate(times):
+    for i, t in enumerate(times / speed):
         if rate == "real":
-            delay = start + t - time.perf_counter()
-            if delay > 0.002:
-                time.sleep(delay - 0.001)
-            while time.perf_counter() < start + t:
-                pass
+            while (delay := start + t - time.perf_counter()) > 0:
+                # sleep most of the wait; the last half millisecond yields instead of spinning
+                time.sleep(delay - 0.0005 if delay > 0.001 else 0)
         yield i
 
 
@@ -132,13 +130,15 @@ def send_frames(
     rate: str = "real",
     mode: str = "server",
     accept_timeout: float = 30.0,
+    speed: float = 1.0,
 ) -> SendResult:
     """Stream ``batch`` to a receiver.
 
     FaceShift over TCP acts as FaceShift Studio does (``mode="server"``: listen on ``port``, wait
     for one client, answer its blendshape-names request, stream) or connects to a facecast
     ``faceshift-tcp-server`` receiver (``mode="client"``, sending the names first). Every other
-    protocol sends UDP datagrams to ``host:port``.
+    protocol sends UDP datagrams to ``host:port``. ``speed`` scales the pacing of
+    ``rate="real"`` (2 = twice as fast); the time stamps in the packets stay the frames' own.
 
     Raises
     ------
@@ -147,6 +147,8 @@ def send_frames(
     """
     if protocol not in PROTOCOLS:
         raise FacecastError(f"unknown protocol {protocol!r} (protocols: {', '.join(PROTOCOLS)})")
+    if not speed > 0:
+        raise FacecastError(f"speed must be positive, not {speed}")
     if rate not in ("real", "max"):
         raise FacecastError(f"rate must be real or max, not {rate!r}")
     transport, default_port = PROTOCOLS[protocol]
@@ -158,12 +160,12 @@ def send_frames(
     try:
         if transport == "udp":
             with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-                for i in _pace(times, rate):
+                for i in _pace(times, rate, speed):
                     s.sendto(packets[i], (host, port))
         elif mode == "client":
             with socket.create_connection((host, port), timeout=accept_timeout) as s:
                 s.sendall(faceshift.encode_names(get_schema("faceshift51").channels))
-                for i in _pace(times, rate):
+                for i in _pace(times, rate, speed):
                     s.sendall(packets[i])
         elif mode == "server":
             with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as srv:
@@ -187,7 +189,7 @@ def send_frames(
                         names_requested = True
                         conn.sendall(faceshift.encode_names(get_schema("faceshift51").channels))
                     start = time.perf_counter()
-                    for i in _pace(times, rate):
+                    for i in _pace(times, rate, speed):
                         conn.sendall(packets[i])
         else:
             raise FacecastError(f"mode must be server or client, not {mode!r}")

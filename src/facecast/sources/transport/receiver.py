@@ -17,7 +17,7 @@ from collections import deque
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 
-from facecast.errors import DecodeError, FacecastError
+from facecast.errors import DecodeError, FacecastError, StreamOutOfStep
 from facecast.sources.frame import Frame
 from facecast.sources.registry import SOURCES, SourceSpec
 
@@ -225,6 +225,8 @@ class Receiver:
     def _decode(self, data: bytes, now: float) -> None:
         try:
             frames = self.decoder.frames(data)
+        except StreamOutOfStep:
+            raise
         except DecodeError as e:
             self.stats.decode_errors += 1
             self.stats.last_error = str(e)
@@ -271,7 +273,7 @@ class Receiver:
             self.stats.bytes += len(chunk)
             try:
                 self._decode(chunk, time.time())
-            except DecodeError as e:  # raised by the stream itself: out of step, reconnect
+            except StreamOutOfStep as e:  # the stream lost its framing: drop the connection
                 self.stats.decode_errors += 1
                 self.stats.last_error = str(e)
                 return
