@@ -35,6 +35,7 @@ test: lint chromium
 
 bench: $(STAMP)
 	$(PY) benchmarks/retarget.py
+	$(PY) benchmarks/capture.py
 
 clean:
 	rm -rf $(VENV) build dist src/*.egg-info .pytest_cache .ruff_cache

@@ -226,3 +226,15 @@ def test_input_weights_are_clamped_to_the_unit_range():
     out = retarget(frames([{"JawOpen": -1.0}, {"JawOpen": 2.0}]))
     assert out.column("PJaw.z")[0] == 0.0
     assert out.column("PJaw.z")[1] == pytest.approx(log35(0.25), abs=1e-7)
+
+
+def test_derived_property_is_clamped_even_without_the_limits_step():
+    m = load_mapping("paper").to_dict()
+    m["steps"]["limits"]["enabled"] = False
+    m["steps"]["input_clamp"]["enabled"] = False
+    out = retarget(
+        frames([{"MouthSmile_L": 50.0, "MouthSmile_R": 50.0}, {"MouthFrown_L": 1.0}]),
+        parse_mapping(m, "t"),
+    )
+    assert out.column("mouth_retraction").tolist() == [1.0, 0.0]
+    assert out.column("PMouth_R.z")[0] < -0.25  # the control itself is not clamped

@@ -178,3 +178,25 @@ def test_fsb_file(tmp_path):
     p.write_bytes(clip[:-3])
     with pytest.raises(InputFileError, match="ends inside a message"):
         read_frames(p)
+
+
+def test_fast_and_general_parsers_agree():
+    rng = np.random.default_rng(3)
+    for n, m in ((51, 0), (48, 2), (2, 1), (0, 0)):
+        msg = fs.encode_tracking_state(
+            float(rng.random() * 1e4), bool(rng.integers(2)),
+            tuple(rng.random(4)), tuple(rng.random(3)),
+            rng.random(n), tuple(rng.random(4)), rng.random((m, 3)),
+        )  # fmt: skip
+        fast = fs._standard_state(msg)
+        slow = fs._tracking_state(msg, 8, len(msg))
+        assert fast is not None
+        for field in ("timestamp", "success", "rotation", "translation", "eyes"):
+            assert getattr(fast, field) == pytest.approx(getattr(slow, field)), field
+        np.testing.assert_array_equal(fast.coefficients, slow.coefficients)
+        np.testing.assert_array_equal(fast.markers, slow.markers)
+    reordered = fs.encode_tracking_state(
+        1.0, True, (0, 0, 0, 1), (0, 0, 0), [0.5], (0, 0, 0, 0), blocks=(103, 101)
+    )
+    assert fs._standard_state(reordered) is None
+    assert fs.decode_message(reordered).coefficients.tolist() == [0.5]

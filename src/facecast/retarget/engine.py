@@ -279,48 +279,76 @@ def apply_plan(
         Rig channel values.
     """
     n, k = batch.weights.shape
-    out = np.empty((n, plan.matrix.shape[1]), dtype=np.float32)
     buf, mag = (scratch or Scratch()).get(min(n, BLOCK), k, plan.n_control)
-    weights, head, eyes = batch.weights, batch.head_rotation, batch.eyes
-    nc = plan.n_control
-    for start in range(0, n, BLOCK):  # blocks of frames, not frames: each step is vectorised
-        stop = min(n, start + BLOCK)
-        m = stop - start
-        x, o, mg = buf[:m], out[start:stop], mag[:m]
-        if plan.clamp_in is None:
-            x[:, :k] = weights[start:stop]
-        else:
-            w = x[:, :k]  # minimum + maximum: cheaper than np.clip on one-frame live batches
-            np.minimum(weights[start:stop], plan.clamp_in[1], out=w)
-            np.maximum(w, plan.clamp_in[0], out=w)
-        x[:, k : k + 4] = head[start:stop]
-        x[:, k + 4 : k + 8] = eyes[start:stop]
-        np.dot(x, plan.matrix, out=o)
-        ctrl = o[:, :nc]
-        if plan.log_scale is not None:  # paper §4: sign(d) · log_3.5(1 + |d|), per component
-            np.abs(ctrl, out=mg)
-            np.log1p(mg, out=mg)
-            mg *= plan.log_scale
-            np.copysign(mg, ctrl, out=ctrl)
-        if plan.derived_matrix is not None:  # from compressed values, before the limit clamp
-            derived = ctrl @ plan.derived_matrix
-            np.minimum(derived, plan.derived_hi, out=derived)
-            np.maximum(derived, plan.derived_lo, out=derived)
-            o[:, plan.derived_cols] = derived
-        if plan.limit_lo is not None:
-            np.minimum(o, plan.limit_hi, out=o)
-            np.maximum(o, plan.limit_lo, out=o)
-        for col, lo, hi in plan.extra:
-            np.clip(o[:, col], lo, hi, out=o[:, col])
+    if n <= BLOCK:  # one block (every live call): the product allocates the result itself
+        out = _block(plan, batch.weights, batch.head_rotation, batch.eyes, buf[:n], mag[:n], None)
+    else:
+        out = np.empty((n, plan.matrix.shape[1]), dtype=np.float32)
+        for start in range(0, n, BLOCK):  # blocks of frames, not frames: each step vectorised
+            stop = min(n, start + BLOCK)
+            m = stop - start
+            _block(
+                plan,
+                batch.weights[start:stop],
+                batch.head_rotation[start:stop],
+                batch.eyes[start:stop],
+                buf[:m],
+                mag[:m],
+                out[start:stop],
+            )
     if plan.hold:
         tracked = batch.tracked
-        if not tracked.all():  # untracked rows take the last tracked row (or ``last``), in place
+        if not (tracked[0] if n == 1 else tracked.all()):
+            # untracked rows take the last tracked row (or ``last``), in place
             idx = np.where(tracked, np.arange(n), -1)
             np.maximum.accumulate(idx, out=idx)
             miss = np.flatnonzero(~tracked)
             src = idx[miss]
             out[miss] = np.where((src >= 0)[:, None], out[np.maximum(src, 0)], last)
     return out
+
+
+def _block(
+    plan: Plan,
+    weights: np.ndarray,
+    head: np.ndarray,
+    eyes: np.ndarray,
+    x: np.ndarray,
+    mg: np.ndarray,
+    out: np.ndarray | None,
+) -> np.ndarray:
+    """Steps 1–5 on one block of frames; writes into ``out`` when given."""
+    k = weights.shape[1]
+    w = x[:, :k]
+    if plan.clamp_in is None:
+        w[...] = weights
+    else:  # minimum + maximum: cheaper than np.clip on one-frame live batches
+        np.minimum(weights, plan.clamp_in[1], out=w)
+        np.maximum(w, plan.clamp_in[0], out=w)
+    x[:, k : k + 4] = head
+    x[:, k + 4 : k + 8] = eyes
+    if out is None:
+        o = np.dot(x, plan.matrix)
+    else:
+        o = out
+        np.dot(x, plan.matrix, out=o)
+    ctrl = o[:, : plan.n_control]
+    if plan.log_scale is not None:  # paper §4: sign(d) · log_3.5(1 + |d|), per component
+        np.abs(ctrl, out=mg)
+        np.log1p(mg, out=mg)
+        mg *= plan.log_scale
+        np.copysign(mg, ctrl, out=ctrl)
+    if plan.derived_matrix is not None:  # from compressed values, before the limit clamp
+        o[:, plan.derived_cols] = ctrl @ plan.derived_matrix
+        if plan.limit_lo is None:  # otherwise the limits below clamp them to the same range
+            d = o[:, plan.derived_cols]
+            o[:, plan.derived_cols] = np.clip(d, plan.derived_lo, plan.derived_hi)
+    if plan.limit_lo is not None:
+        np.minimum(o, plan.limit_hi, out=o)
+        np.maximum(o, plan.limit_lo, out=o)
+    for col, lo, hi in plan.extra:
+        np.clip(o[:, col], lo, hi, out=o[:, col])
+    return o
 
 
 class Retargeter:

@@ -172,44 +172,115 @@ def _names(r: _Reader, what: str) -> tuple[str, ...]:
     return tuple(r.string(what) for _ in range(n))
 
 
-def _tracking_state(r: _Reader) -> TrackingState:
-    (n_blocks,) = r.unpack(_U16, "block count")
+_LAYOUTS: dict[tuple[int, int], struct.Struct] = {}
+
+
+def _standard_state(data: bytes) -> TrackingState | None:
+    """The usual message (blocks 101–105 in order, as the official encoder writes them) in one
+    ``struct`` call; None when the layout differs (then the general parser runs)."""
+    if len(data) < 109 or data[8:10] != b"\x05\x00":
+        return None
+    if HEADER.unpack_from(data, 10)[::2] != (INFO, 9) or HEADER.unpack_from(data, 27)[::2] != (
+        POSE,
+        28,
+    ):
+        return None
+    bs_id, _v, bs_size = HEADER.unpack_from(data, 63)
+    (n,) = _U32.unpack_from(data, 71)
+    if (
+        bs_id != BLENDSHAPES
+        or n > MAX_COEFFICIENTS
+        or bs_size != 4 + 4 * n
+        or len(data) < 109 + 4 * n
+    ):
+        return None
+    e_id, _v, e_size = HEADER.unpack_from(data, 75 + 4 * n)
+    m_id, _v, m_size = HEADER.unpack_from(data, 99 + 4 * n)
+    (m,) = _U16.unpack_from(data, 107 + 4 * n)
+    if (e_id, e_size, m_id, m_size) != (EYES, 16, MARKERS, 2 + 12 * m):
+        return None
+    if len(data) != 109 + 4 * n + 12 * m:
+        return None
+    layout = _LAYOUTS.get((n, m))
+    if layout is None:
+        layout = struct.Struct(f"<18xdB8x7f12x{n}f8x4f10x{3 * m}f")
+        if len(_LAYOUTS) < 64:
+            _LAYOUTS[(n, m)] = layout
+    v = layout.unpack(data)
+    if not math.isfinite(sum(v)):
+        raise DecodeError("non-finite value in tracking state")
+    return TrackingState(
+        timestamp=v[0],
+        success=v[1] != 0,
+        rotation=v[2:6],
+        translation=v[6:9],
+        coefficients=np.array(v[9 : 9 + n], dtype=np.float32),
+        eyes=v[9 + n : 13 + n],
+        markers=np.array(v[13 + n :], dtype=np.float32).reshape(m, 3),
+    )
+
+
+def _tracking_state(data: bytes | memoryview, pos: int, end: int) -> TrackingState:
+    """Sub-blocks of a tracking state in ``data[pos:end]`` (the hot path: plain offsets)."""
+    if end - pos < 2:
+        raise DecodeError("truncated block count")
+    (n_blocks,) = _U16.unpack_from(data, pos)
+    pos += 2
     fields: dict = {}
     skipped = []
     for _ in range(n_blocks):
-        block_id, _version, size = r.unpack(HEADER, "block header")
-        start = r.take(size, f"block {block_id}")  # the block lies inside the message
-        b = _Reader(r.data, start, start + size)
+        if end - pos < HEADER.size:
+            raise DecodeError(f"truncated block header: needs 8 bytes, {end - pos} left")
+        block_id, _version, size = HEADER.unpack_from(data, pos)
+        start = pos + HEADER.size
+        pos = start + size
+        if pos > end:  # every block lies inside its message
+            raise DecodeError(f"truncated block {block_id}: needs {size} bytes, {end - start} left")
         if block_id == INFO:
             if size != 9:
                 raise DecodeError(f"info block of {size} bytes (expected 9)")
-            ts, ok = b.unpack(_INFO, "info block")
-            _finite([ts], "time stamp")
-            fields.update(timestamp=ts, success=ok != 0)
+            ts, ok = _INFO.unpack_from(data, start)
+            if not math.isfinite(ts):
+                raise DecodeError("non-finite time stamp")
+            fields["timestamp"], fields["success"] = ts, ok != 0
         elif block_id == POSE:
             if size != 28:
                 raise DecodeError(f"pose block of {size} bytes (expected 28)")
-            v = b.unpack(_POSE, "pose block")
-            _finite(v, "pose")
-            fields.update(rotation=v[:4], translation=v[4:])
+            v = _POSE.unpack_from(data, start)
+            if not math.isfinite(sum(v)):
+                raise DecodeError("non-finite value in pose")
+            fields["rotation"], fields["translation"] = v[:4], v[4:]
         elif block_id == BLENDSHAPES:
-            (n,) = b.unpack(_U32, "coefficient count")
+            if size < 4:
+                raise DecodeError(f"blendshape block of {size} bytes")
+            (n,) = _U32.unpack_from(data, start)
             if n > MAX_COEFFICIENTS or size != 4 + 4 * n:
                 raise DecodeError(f"blendshape block of {size} bytes for {n} coefficients")
-            fields["coefficients"] = b.floats(n, "coefficients")
+            coeffs = np.frombuffer(data, dtype="<f4", count=n, offset=start + 4).astype(np.float32)
+            if not math.isfinite(coeffs.sum(dtype=np.float64)):
+                raise DecodeError("non-finite value in coefficients")
+            fields["coefficients"] = coeffs
         elif block_id == EYES:
             if size != 16:
                 raise DecodeError(f"eyes block of {size} bytes (expected 16)")
-            v = b.unpack(_EYES, "eyes block")
-            _finite(v, "eyes")
+            v = _EYES.unpack_from(data, start)
+            if not math.isfinite(sum(v)):
+                raise DecodeError("non-finite value in eyes")
             fields["eyes"] = v
         elif block_id == MARKERS:
-            (m,) = b.unpack(_U16, "marker count")
+            if size < 2:
+                raise DecodeError(f"marker block of {size} bytes")
+            (m,) = _U16.unpack_from(data, start)
             if size != 2 + 12 * m:
                 raise DecodeError(f"marker block of {size} bytes for {m} markers")
-            fields["markers"] = b.floats(3 * m, "markers").reshape(m, 3)
+            marks = np.frombuffer(data, dtype="<f4", count=3 * m, offset=start + 2)
+            if m and not math.isfinite(marks.sum(dtype=np.float64)):
+                raise DecodeError("non-finite value in markers")
+            fields["markers"] = marks.astype(np.float32).reshape(m, 3)
         else:
             skipped.append(block_id)  # unknown blocks (e.g. 110) are skipped by their size
+    if pos != end:
+        raise DecodeError(f"tracking state has {end - pos} unexplained trailing bytes")
     return TrackingState(**fields, skipped_blocks=tuple(skipped))
 
 
@@ -252,12 +323,13 @@ def decode_message(data: bytes | memoryview) -> Message:
         raise DecodeError(
             f"message {msg_id} says {size} payload bytes, has {len(data) - HEADER.size}"
         )
-    r = _Reader(data, HEADER.size)
     if msg_id == TRACKING_STATE:
-        msg: Message = _tracking_state(r)
-    elif msg_id in (BLENDSHAPE_NAMES, MARKER_NAMES):
+        fast = _standard_state(data) if isinstance(data, bytes) else None
+        return fast if fast is not None else _tracking_state(data, HEADER.size, len(data))
+    r = _Reader(data, HEADER.size)
+    if msg_id in (BLENDSHAPE_NAMES, MARKER_NAMES):
         kind = "blendshape" if msg_id == BLENDSHAPE_NAMES else "marker"
-        msg = Names(kind, _names(r, f"{kind} names"))
+        msg: Message = Names(kind, _names(r, f"{kind} names"))
     elif msg_id == RIG:
         msg = _rig(r)
     elif msg_id in COMMANDS:
@@ -316,6 +388,8 @@ class MessageStream:
 
 def decode_datagram(data: bytes) -> list[Message]:
     """Decode a UDP datagram: one or more complete messages, nothing left over."""
+    if len(data) >= HEADER.size and HEADER.unpack_from(data, 0)[2] == len(data) - HEADER.size:
+        return [decode_message(data)]  # the usual case: one message per datagram
     out = []
     pos = 0
     while pos < len(data):
@@ -452,7 +526,7 @@ class FaceShiftDecoder:
             weights[dst] = coeffs[src]
         elif len(coeffs) in (51, 48):
             schema_id = "faceshift51" if len(coeffs) == 51 else "faceshift48"
-            weights = coeffs.astype(np.float32)
+            weights = coeffs  # already a float32 copy owned by the message
         else:
             raise DecodeError(
                 f"{len(coeffs)} coefficients and no names message that matches (51 or 48 expected)"
