@@ -149,6 +149,10 @@ def test_listen_shows_a_live_view(tmp_path):
             ["record", "--source", "mediapipe", "--video", "v.mp4", "-o", "x.fctake"],
             "face_landmarker.task",
         ),
+        (
+            ["listen", "--source", "mediapipe", "--model", "m.task", "--video", "0"],
+            "m.task does not exist",
+        ),
         (["export", "nope.fctake", "-o", "x.csv", "--raw"], "nope.fctake: no such take"),
         (["send", "nope.csv", "--protocol", "vmc"], "nope.csv: no such file"),
     ],

@@ -88,8 +88,13 @@ def listen(
     host: str = typer.Option(None, help="Tracker host for --source faceshift (TCP client)."),
     allow: str = typer.Option(None, help="Comma-separated sender addresses to accept."),
     duration: float = typer.Option(None, help="Stop after this many seconds (default: Ctrl-C)."),
+    video: str = typer.Option(None, help="mediapipe only: video file, or a camera index (0)."),
+    model: Path = typer.Option(None, help="mediapipe only: face_landmarker.task model file."),
 ) -> None:
     """Show a live view of a tracker: rate, tracking, head angles, active channels, errors."""
+    if source == "mediapipe":
+        _listen_video(video, model, duration)
+        return
     rx = _receiver(source, port, host, listen_host, allow)
     con = Console()
     start = time.monotonic()
@@ -196,3 +201,34 @@ def _record_video(video, model, output: Path, frames: int | None, performer: str
     )
     take.save(output)
     Console(stderr=True).print(f"{len(take)} frames (mediapipe52) -> {output}")
+
+
+def _listen_video(video, model, duration: float | None) -> None:
+    from facecast.channels import get_schema
+    from facecast.sources.mediapipe import check_model, video_frames
+
+    check_model(model)
+    if video is None:
+        raise FacecastError("--source mediapipe needs --video FILE (or a camera index, e.g. 0)")
+    names = get_schema("mediapipe52").channels
+    con = Console()
+    start = time.monotonic()
+    n = 0
+    with Live(console=con, refresh_per_second=4) as live:
+        try:
+            for f in video_frames(int(video) if video.isdigit() else video, model):
+                n += 1
+                top = np.argsort(-np.abs(f.weights))[:6]
+                t = Table(title=f"facecast: mediapipe on {video}")
+                t.add_column("")
+                t.add_column("")
+                t.add_row("frames", str(n))
+                t.add_row("rate", f"{n / max(time.monotonic() - start, 1e-6):.0f} frames/s")
+                t.add_row("tracked", "yes" if f.tracked else "NO")
+                t.add_row("most active", ", ".join(f"{names[i]} {f.weights[i]:.2f}" for i in top))
+                live.update(t)
+                if duration is not None and time.monotonic() - start >= duration:
+                    break
+        except KeyboardInterrupt:
+            pass
+    con.print(f"stopped: {n} frames")
