@@ -95,8 +95,11 @@ def test_missing_input_file(tmp_path):
 @pytest.mark.parametrize(
     ("args", "expect"),
     [
-        (["--mapping", "nonesuch"], "nonesuch: no such mapping (presets: paper)"),
-        (["--rig", "nonesuch"], "nonesuch: no such rig (built-in rigs: mhx-panel)"),
+        (
+            ["--mapping", "nonesuch"],
+            "nonesuch: no such mapping (presets: auto, auto-faceshift, paper)",
+        ),
+        (["--rig", "nonesuch"], "nonesuch: no such rig (built-in rigs: arkit-board, mhx-panel)"),
     ],
 )
 def test_bad_mapping_or_rig(tmp_path, args, expect):

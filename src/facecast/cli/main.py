@@ -8,7 +8,7 @@ import sys
 import typer
 
 from facecast import __version__
-from facecast.cli import capture, demo, evaluation, mapping, retarget
+from facecast.cli import capture, character, demo, evaluation, mapping, retarget
 from facecast.errors import FacecastError
 
 app = typer.Typer(
@@ -40,6 +40,7 @@ retarget.register(app)
 capture.register(app)
 mapping.register(app)
 evaluation.register(app)
+character.register(app)
 demo.register(app)
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import typer
 from rich.console import Console
@@ -60,3 +61,91 @@ def show(
     con.print(steps)
     for i in info["ignored"]:
         con.print(f"[yellow]ignored:[/yellow] {i['source']} -> {i['control']}: {i['why']}")
+
+
+@mapping_app.command("evaluate")
+def evaluate(
+    mapping: str = typer.Option(
+        "paper", "--mapping", "-m", help="paper, auto, auto-faceshift or a file."
+    ),
+    rig: str = typer.Option(None, "--rig", help="Rig id or file (default: the mapping's)."),
+    poses: Path = typer.Option(
+        None, "--poses", help="Pose file (CSV as for retarget); default: the standard set."
+    ),
+    as_json: bool = typer.Option(False, "--json", help="Print the result as JSON."),
+) -> None:
+    """Measure a mapping: per-vertex error (mm) of the face through mapping + rig vs the face
+    driven directly by the source weights."""
+    from facecast.retarget.error import mapping_error, pose_file
+
+    report = mapping_error(mapping, rig, pose_file(poses) if poses else None)
+    if as_json:
+        typer.echo(json.dumps(report.to_dict(), indent=1))
+        return
+    con = Console()
+    o = report.overall
+    con.print(
+        f"mapping [bold]{report.mapping}[/bold] on rig {report.rig}, "
+        f"{len(report.poses.names)} poses: "
+        f"mean {o['mean_mm']:.3f} mm, p95 {o['p95_mm']:.3f} mm, max {o['max_mm']:.2f} mm"
+    )
+    for title, rows in (
+        ("by pose kind", report.by_kind()),
+        ("by face region", report.per_region()),
+    ):
+        t = Table(title=title)
+        for c in ("", "mean mm", "p95 mm", "max mm"):
+            t.add_column(c, justify="right" if c else "left")
+        for name, s in rows.items():
+            t.add_row(name, f"{s['mean_mm']:.3f}", f"{s['p95_mm']:.3f}", f"{s['max_mm']:.2f}")
+        con.print(t)
+    worst = sorted(report.per_pose(), key=lambda r: -r["mean_mm"])[:10]
+    t = Table(title="worst poses")
+    for c in ("pose", "mean mm", "p95 mm", "max mm"):
+        t.add_column(c, justify="left" if c == "pose" else "right")
+    for r in worst:
+        t.add_row(r["pose"], f"{r['mean_mm']:.3f}", f"{r['p95_mm']:.3f}", f"{r['max_mm']:.2f}")
+    con.print(t)
+
+
+@mapping_app.command("solve")
+def solve(
+    output: Path = typer.Option(..., "-o", "--output", help="Mapping file to write."),
+    source_schema: str = typer.Option("arkit52", "--source-schema", help="arkit52 or faceshift51."),
+    rig: str = typer.Option("mhx-panel", "--rig", help="Rig id or file."),
+    log_compression: bool = typer.Option(False, help="Rows for the paper's log compression."),
+    ridge: float = typer.Option(1e-3, help="Tikhonov weight keeping rows small."),
+) -> None:
+    """Solve a mapping from the geometry of the CC0 face units (bounded least squares per shape)."""
+    from facecast.retarget.error import mapping_error
+    from facecast.retarget.solve import solve_geometric
+
+    m = solve_geometric(
+        rig=rig, source_schema=source_schema, log_compression=log_compression, ridge=ridge
+    )
+    m.save(output)
+    o = mapping_error(m).overall
+    Console(stderr=True).print(
+        f"{len(m.entries)} entries -> {output}; standard poses: mean {o['mean_mm']:.3f} mm, "
+        f"p95 {o['p95_mm']:.3f} mm, max {o['max_mm']:.2f} mm"
+    )
+
+
+@mapping_app.command("heatmap")
+def heatmap(
+    output: Path = typer.Option(..., "-o", "--output", help="PNG to write."),
+    mapping: str = typer.Option(
+        "paper", "--mapping", "-m", help="paper, auto, auto-faceshift or a file."
+    ),
+    pose: str = typer.Option(
+        "happiness", "--pose", help="A pose of the standard set (e.g. jawOpen, fear)."
+    ),
+    rig: str = typer.Option(None, "--rig", help="Rig id or file."),
+) -> None:
+    """Picture of the face coloured by error for one pose, front and side view."""
+    from facecast.retarget.heatmap import write_heatmap
+
+    path, stats = write_heatmap(output, mapping, pose, rig)
+    Console(stderr=True).print(
+        f"{pose}: mean {stats['mean_mm']:.3f} mm, max {stats['max_mm']:.2f} mm -> {path}"
+    )

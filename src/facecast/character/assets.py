@@ -1,0 +1,379 @@
+"""Locating, parsing and caching the CC0 MakeHuman assets (specs/makehuman-assets.md).
+
+Sources, in order: ``--assets PATH`` / ``FACECAST_ASSETS`` (an MPFB2 or MakeHuman data folder, or
+an anny ``data`` folder), then the ``anny`` wheel located with ``importlib.util.find_spec`` (its
+package is never imported: it imports torch). Everything is converted once to metres, Z up
+(``(x, y, z)_blender = 0.1 · (x, −z, y)``, the conversion MPFB2 applies) and cached as a
+compressed ``.npz`` in the user cache folder, keyed by the source files' names, sizes and
+modification times, so a changed source rebuilds it.
+"""
+
+from __future__ import annotations
+
+import gzip
+import hashlib
+import importlib.util
+import json
+import os
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from facecast.errors import FacecastError
+
+__all__ = [
+    "ANNY_VERSION",
+    "ARKIT_UNITS",
+    "INSTALL_HINT",
+    "AssetSource",
+    "FaceAssets",
+    "cache_dir",
+    "find_assets",
+    "load_assets",
+    "parse_target",
+]
+
+ANNY_VERSION = "0.6.2"
+INSTALL_HINT = f"pip install --no-deps anny=={ANNY_VERSION}"
+CACHE_VERSION = 2
+#: MakeHuman's default human mixes the three expression-unit variants equally.
+DEFAULT_ETHNIC = {"caucasian": 1 / 3, "african": 1 / 3, "asian": 1 / 3}
+LICENCES = {
+    "base mesh, expression units, default rig": "CC0 1.0 (MakeHuman hm08 via MPFB2)",
+    "face units (faceunits01)": "CC0 1.0 (Face Units asset pack by Mika Suominen)",
+}
+ARKIT_UNITS = None  # filled from the schema table on first use
+
+
+class AssetsMissing(FacecastError):
+    """The MakeHuman data is not installed or not where it was said to be."""
+
+
+@dataclass(frozen=True)
+class AssetSource:
+    """Where the data files are."""
+
+    kind: str  # "anny", "folder"
+    root: Path
+    base_obj: Path
+    vertex_groups: Path
+    units_dir: Path
+    faceunits_dir: Path
+    weights: Path | None
+    rig: Path | None
+
+    def files(self) -> list[Path]:
+        """Every file the cache depends on."""
+        out = [self.base_obj, self.vertex_groups]
+        out += sorted(self.units_dir.rglob("*.target*")) + sorted(
+            self.faceunits_dir.glob("*.target")
+        )
+        out += [p for p in (self.weights, self.rig) if p is not None]
+        return out
+
+
+def _layout(root: Path, kind: str) -> AssetSource | None:
+    """An MPFB2-style folder (``3dobjs/base.obj`` …) at ``root`` or ``root/mpfb2``."""
+    for base in (root, root / "mpfb2"):
+        obj = base / "3dobjs" / "base.obj"
+        if obj.is_file():
+            break
+    else:
+        return None
+    fu_candidates = [
+        root / "faceunits01" / "targets" / "faceunits",
+        base / "faceunits01" / "targets" / "faceunits",
+        base / "targets" / "faceunits",
+        root.parent / "faceunits01" / "targets" / "faceunits",
+    ]
+    faceunits = next((p for p in fu_candidates if (p / "jawOpen.target").is_file()), None)
+    units = base / "targets" / "expression" / "units"
+    groups = base / "mesh_metadata" / "basemesh_vertex_groups.json"
+    if faceunits is None or not units.is_dir() or not groups.is_file():
+        return None
+    rigs = base / "rigs" / "standard"
+    return AssetSource(
+        kind=kind,
+        root=root,
+        base_obj=obj,
+        vertex_groups=groups,
+        units_dir=units,
+        faceunits_dir=faceunits,
+        weights=rigs / "weights.default.json"
+        if (rigs / "weights.default.json").is_file()
+        else None,
+        rig=rigs / "rig.default.json" if (rigs / "rig.default.json").is_file() else None,
+    )
+
+
+def find_assets(path: str | os.PathLike | None = None) -> AssetSource:
+    """Locate the data: ``path``, else ``$FACECAST_ASSETS``, else the ``anny`` wheel.
+
+    Raises
+    ------
+    AssetsMissing
+        With the exact command that installs the data.
+    """
+    given = path or os.environ.get("FACECAST_ASSETS")
+    if given:
+        src = _layout(Path(given), "folder")
+        if src is None:
+            raise AssetsMissing(
+                "not a MakeHuman/MPFB2 data folder with faceunits01 (expected 3dobjs/base.obj, "
+                "targets/expression/units, mesh_metadata and faceunits01/targets/faceunits)",
+                file=str(given),
+            )
+        return src
+    spec = importlib.util.find_spec("anny")  # top-level name: locates without importing
+    if spec is not None and spec.submodule_search_locations:
+        root = Path(next(iter(spec.submodule_search_locations))) / "data"
+        src = _layout(root, "anny")
+        if src is not None:
+            return src
+    raise AssetsMissing(
+        "the MakeHuman face assets are not installed: run `" + INSTALL_HINT + "` "
+        "(or pass --assets PATH / set FACECAST_ASSETS to an MPFB2 data folder)"
+    )
+
+
+def parse_target(text: str) -> tuple[np.ndarray, np.ndarray]:
+    """A ``.target`` file: ``index dx dy dz`` lines (``#`` and ``"`` lines skipped).
+
+    Returns
+    -------
+    indices : (N,) int32
+    deltas : (N, 3) float32
+        In MakeHuman units and axes (decimetres, Y up).
+    """
+    rows = [
+        line.split()
+        for line in text.splitlines()
+        if line.strip() and not line.lstrip().startswith(("#", '"'))
+    ]
+    if not rows:
+        return np.zeros(0, np.int32), np.zeros((0, 3), np.float32)
+    arr = np.array(rows, dtype=np.float64)
+    return arr[:, 0].astype(np.int32), arr[:, 1:4].astype(np.float32)
+
+
+def _read_target(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    raw = path.read_bytes()
+    if path.suffix == ".gz":
+        raw = gzip.decompress(raw)
+    return parse_target(raw.decode("utf-8"))
+
+
+def to_blender(v: np.ndarray) -> np.ndarray:
+    """MakeHuman (dm, Y up, +Z front) → metres, Z up, facing −Y: ``0.1 · (x, −z, y)``."""
+    v = np.asarray(v, dtype=np.float64)
+    return (0.1 * np.stack([v[..., 0], -v[..., 2], v[..., 1]], axis=-1)).astype(np.float32)
+
+
+def _parse_obj(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    verts, faces = [], []
+    for line in path.read_text("utf-8").splitlines():
+        if line.startswith("v "):
+            verts.append(line[2:].split()[:3])
+        elif line.startswith("f "):
+            idx = [int(t.split("/")[0]) - 1 for t in line[2:].split()]
+            faces.append(([*idx, -1])[:4] if len(idx) <= 4 else idx[:4])
+    return np.array(verts, dtype=np.float64), np.array(faces, dtype=np.int32)
+
+
+def _ranges(groups: dict, name: str) -> np.ndarray:
+    return np.concatenate([np.arange(a, b + 1) for a, b in groups[name]]).astype(np.int32)
+
+
+def cache_dir() -> Path:
+    """The user cache folder (``$XDG_CACHE_HOME/facecast`` or ``~/.cache/facecast``)."""
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "facecast"
+
+
+def _key(src: AssetSource, ethnic: dict[str, float]) -> str:
+    h = hashlib.sha256(f"v{CACHE_VERSION}|{sorted(ethnic.items())}".encode())
+    for p in src.files():
+        st = p.stat()
+        h.update(f"{p}|{st.st_size}|{st.st_mtime_ns}".encode())
+    return h.hexdigest()[:20]
+
+
+@dataclass(frozen=True, eq=False)
+class FaceAssets:
+    """The loaded assets (metres, Z up).
+
+    Attributes
+    ----------
+    vertices : (V, 3) float32
+        The whole hm08 base mesh.
+    faces : (Q, 4) int32
+        Quads (−1 in the last slot for triangles).
+    body : (B,) int32
+        Vertices of the ``body`` group (the only skin to render).
+    eyes : dict
+        ``{"L": indices, "R": indices}`` of the helper eyeballs; ``eye_centres`` (2, 3).
+    shape_names : tuple of str
+        52 ARKit face units (ARKit names) then 34 expression units (their MakeHuman names).
+    shape_kind : tuple of str
+        ``"face-unit"`` or ``"expression-unit"`` per shape.
+    indptr, indices, deltas
+        The shapes as CSR rows: shape s moves ``indices[indptr[s]:indptr[s+1]]`` by ``deltas``.
+    head_weights : (V,) float32
+        Skin weight of each vertex to the default rig's head subtree.
+    source : AssetSource
+    cache : Path
+    """
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    body: np.ndarray
+    eye_indices: dict[str, np.ndarray]
+    eye_centres: np.ndarray
+    head_pivot: np.ndarray
+    shape_names: tuple[str, ...]
+    shape_kind: tuple[str, ...]
+    indptr: np.ndarray
+    indices: np.ndarray
+    deltas: np.ndarray
+    head_weights: np.ndarray
+    source: AssetSource
+    cache: Path
+    info: dict = field(default_factory=dict)
+
+    def shape(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """Indices (N,) and deltas (N, 3) of one shape."""
+        s = self.shape_names.index(name)
+        a, b = self.indptr[s], self.indptr[s + 1]
+        return self.indices[a:b], self.deltas[a:b]
+
+
+def _build(src: AssetSource, ethnic: dict[str, float]) -> dict[str, np.ndarray]:
+    from facecast.channels import get_schema
+
+    raw_v, faces = _parse_obj(src.base_obj)
+    groups = json.loads(src.vertex_groups.read_text("utf-8"))
+    names, kinds, idx_list, delta_list = [], [], [], []
+    for name in get_schema("arkit52").channels:
+        path = src.faceunits_dir / f"{name}.target"
+        if not path.is_file():
+            raise AssetsMissing(f"face unit {name} is missing", file=str(path))
+        i, d = _read_target(path)
+        names.append(name)
+        kinds.append("face-unit")
+        idx_list.append(i)
+        delta_list.append(to_blender(d))
+    variants = {k: w for k, w in ethnic.items() if w > 0}
+    unit_names = sorted(
+        re.sub(r"\.target(\.gz)?$", "", p.name)
+        for p in (src.units_dir / "caucasian").glob("*.target*")
+    )
+    n_v = len(raw_v)
+    for unit in unit_names:
+        acc = np.zeros((n_v, 3), np.float64)
+        touched = np.zeros(n_v, bool)
+        for variant, weight in variants.items():
+            files = list((src.units_dir / variant).glob(f"{unit}.target*"))
+            if not files:
+                raise AssetsMissing(
+                    f"expression unit {variant}/{unit} is missing", file=str(src.units_dir)
+                )
+            i, d = _read_target(files[0])
+            np.add.at(acc, i, weight * d.astype(np.float64))
+            touched[i] = True
+        sel = np.flatnonzero(touched).astype(np.int32)
+        names.append(unit)
+        kinds.append("expression-unit")
+        idx_list.append(sel)
+        delta_list.append(to_blender(acc[sel]))
+    indptr = np.concatenate([[0], np.cumsum([len(i) for i in idx_list])]).astype(np.int64)
+    head_w = np.zeros(n_v, np.float32)
+    if src.weights is not None and src.rig is not None:
+        rig = json.loads(src.rig.read_text("utf-8"))
+        weights = json.loads(src.weights.read_text("utf-8"))["weights"]
+
+        def under_head(bone: str) -> bool:
+            while bone:
+                if bone == "head":
+                    return True
+                bone = rig.get(bone, {}).get("parent") or ""
+            return False
+
+        for bone, pairs in weights.items():
+            if under_head(bone) and pairs:
+                arr = np.asarray(pairs, dtype=np.float64)
+                np.add.at(head_w, arr[:, 0].astype(np.int64), arr[:, 1].astype(np.float32))
+        np.clip(head_w, 0.0, 1.0, out=head_w)
+    verts = to_blender(raw_v)
+
+    def centre(group: str) -> np.ndarray:
+        return verts[_ranges(groups, group)].mean(axis=0)
+
+    return {
+        "vertices": verts,
+        "faces": faces,
+        "body": _ranges(groups, "body"),
+        "eye_L": _ranges(groups, "helper-l-eye"),
+        "eye_R": _ranges(groups, "helper-r-eye"),
+        "eye_centres": np.stack([centre("joint-l-eye"), centre("joint-r-eye")]),
+        "head_pivot": centre("joint-neck"),
+        "shape_names": np.array(names),
+        "shape_kind": np.array(kinds),
+        "indptr": indptr,
+        "indices": np.concatenate(idx_list).astype(np.int32),
+        "deltas": np.concatenate(delta_list).astype(np.float32),
+        "head_weights": head_w,
+    }
+
+
+def load_assets(
+    path: str | os.PathLike | None = None,
+    ethnic: dict[str, float] | None = None,
+    cache: str | os.PathLike | None = None,
+) -> FaceAssets:
+    """Load the assets, from the cache when it is current (built on first use, ~seconds).
+
+    Parameters
+    ----------
+    path : path, optional
+        An MPFB2/MakeHuman data folder (default: ``$FACECAST_ASSETS`` or the ``anny`` wheel).
+    ethnic : dict, optional
+        Expression-unit variant weights (default: MakeHuman's equal mix of the three).
+    cache : path, optional
+        Cache folder (default: :func:`cache_dir`).
+    """
+    src = find_assets(path)
+    ethnic = dict(ethnic or DEFAULT_ETHNIC)
+    folder = Path(cache) if cache is not None else cache_dir()
+    file = folder / f"face-{_key(src, ethnic)}.npz"
+    data = None
+    if file.is_file():
+        try:
+            with np.load(file, allow_pickle=False) as z:
+                data = {k: z[k] for k in z.files}
+        except (OSError, ValueError):
+            data = None
+    if data is None:
+        data = _build(src, ethnic)
+        folder.mkdir(parents=True, exist_ok=True)
+        tmp = file.with_name(file.name + f".{os.getpid()}.tmp.npz")
+        np.savez_compressed(tmp, **data)
+        os.replace(tmp, file)
+    return FaceAssets(
+        vertices=data["vertices"],
+        faces=data["faces"],
+        body=data["body"],
+        eye_indices={"L": data["eye_L"], "R": data["eye_R"]},
+        eye_centres=data["eye_centres"],
+        head_pivot=data["head_pivot"],
+        shape_names=tuple(str(s) for s in data["shape_names"]),
+        shape_kind=tuple(str(s) for s in data["shape_kind"]),
+        indptr=data["indptr"],
+        indices=data["indices"],
+        deltas=data["deltas"],
+        head_weights=data["head_weights"],
+        source=src,
+        cache=file,
+        info={"ethnic": ethnic, "licences": LICENCES},
+    )

@@ -1,0 +1,213 @@
+"""Solving mappings automatically (beyond the paper, whose authors posed the rig by hand).
+
+- :func:`solve_geometric`: for each source shape, the control coordinates (inside the limits,
+  sparse) whose drivers reproduce that shape's face-unit offsets best — a bounded least-squares
+  problem per shape over the positive and negative part of every control axis, since every
+  panel driver is linear on one side of 0. The row is then written for the mapping's
+  post-processing: the coordinates themselves, or, with log compression, the offsets the paper's
+  ``sign(d)·log_3.5(1+|d|)`` turns into them.
+- :func:`solve_from_examples`: least squares from pairs (source frame, rig pose) that a user posed.
+- :func:`set_row`: art-directed editing — one row from a given rig pose, the rest kept.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping as MappingType
+
+import numpy as np
+from scipy.optimize import lsq_linear
+
+from facecast.channels import conversion_pairs, get_schema
+from facecast.character.model import FaceModel
+from facecast.errors import MappingError
+from facecast.frames import FrameBatch
+from facecast.retarget.mapping import Mapping, load_mapping, parse_mapping
+from facecast.rig import ControlRig, load_rig
+from facecast.rig.drivers import DriverMatrix
+
+__all__ = ["compress_inverse", "set_row", "solve_from_examples", "solve_geometric"]
+
+BASE = 3.5
+JAW_TERMS = {
+    "arkit52": {"jawLeft": 5.0, "jawRight": -5.0},
+    "faceshift51": {"JawLeft": 5.0, "JawRight": -5.0},
+}
+
+
+def compress_inverse(u: np.ndarray, base: float = BASE) -> np.ndarray:
+    """The offset d whose ``sign(d)·log_base(1+|d|)`` is ``u``."""
+    u = np.asarray(u, dtype=np.float64)
+    return np.sign(u) * (np.power(base, np.abs(u)) - 1.0)
+
+
+def _steps(log_compression: bool, jaw: dict[str, float]) -> dict:
+    paper = load_mapping("paper").steps
+    return {
+        "input_clamp": {"enabled": True, "min": 0.0, "max": 1.0},
+        "hold_untracked": {"enabled": True},
+        "log_compression": {"enabled": log_compression, "base": BASE},
+        "derived": [],
+        "limits": {"enabled": True},
+        "extra_clamps": [],
+        "bone_linear": [{"channel": "Jaw.rot_z", "terms": jaw}] if jaw else [],
+        "head": dict(paper["head"]),
+        "gaze": {**paper["gaze"], "source_eye": "each"},
+    }
+
+
+def _entries(rig: ControlRig, rows: dict[str, np.ndarray], log_compression: bool) -> list[dict]:
+    """Mapping entries from per-source control-channel vectors (n_control,)."""
+    entries = []
+    for source, u in rows.items():
+        d = compress_inverse(u) if log_compression else np.asarray(u, dtype=np.float64)
+        at = 0
+        for c in rig.controls:
+            offset = [0.0, 0.0, 0.0]
+            for axis in c.axes:
+                offset["xyz".index(axis)] = round(float(d[at]), 6)
+                at += 1
+            if any(offset):
+                entries.append({"source": source, "control": c.name, "offset": offset})
+    return entries
+
+
+def solve_geometric(
+    model: FaceModel | None = None,
+    rig: ControlRig | str = "mhx-panel",
+    source_schema: str = "arkit52",
+    log_compression: bool = False,
+    ridge: float = 1e-3,
+    threshold: float = 1e-3,
+    mapping_id: str | None = None,
+) -> Mapping:
+    """Solve a mapping from the geometry (see module docstring).
+
+    Parameters
+    ----------
+    model : FaceModel, optional
+        The character (default: the installed assets).
+    rig : rig or id
+        A rig whose drivers move the character's shapes (``mhx-panel``).
+    source_schema : {"arkit52", "faceshift51"}
+        FaceShift channels take the row of their ARKit counterpart (capture-protocols §4).
+    log_compression : bool
+        Write rows for the paper's compression step (the step is then enabled).
+    ridge : float
+        Tikhonov weight (metres² per unit²) that keeps rows small where shapes are ambiguous.
+    threshold : float
+        Coordinates below this are set to 0 (sparse rows).
+    """
+    model = model or FaceModel.load()
+    rig = rig if isinstance(rig, ControlRig) else load_rig(rig)
+    if source_schema not in JAW_TERMS:
+        raise MappingError(f"solving supports arkit52 and faceshift51, not {source_schema!r}")
+    drivers = DriverMatrix.build(rig, model.shape_names)
+    pos, neg = drivers.linear_parts()
+    nc = rig.n_control_channels
+    lo, hi = rig.limits
+    g = np.concatenate([pos[:nc], neg[:nc]])  # (2nc, S): shape weights per unit of u+ / u−
+    design = (g @ model.deltas).T.astype(np.float64)  # (3R, 2nc)
+    ub = np.concatenate([hi[:nc], -lo[:nc]])
+    lam = math.sqrt(ridge) * float(np.abs(design).max())
+    a = np.vstack([design, lam * np.eye(2 * nc)])
+    arkit_rows: dict[str, np.ndarray] = {}
+    for name in get_schema("arkit52").channels:
+        if name in ("jawLeft", "jawRight"):
+            continue  # the jaw bone carries them (bone_linear)
+        target = model.deltas[model.index[name]].astype(np.float64)
+        b = np.concatenate([target, np.zeros(2 * nc)])
+        res = lsq_linear(a, b, bounds=(np.zeros(2 * nc), ub), method="bvls", max_iter=500)
+        u = res.x[:nc] - res.x[nc:]
+        u[np.abs(u) < threshold] = 0.0
+        if np.any(u):
+            arkit_rows[name] = u
+    if source_schema == "arkit52":
+        rows = arkit_rows
+    else:
+        rows = {
+            p.src: arkit_rows[p.dst]
+            for p in conversion_pairs("faceshift51", "arkit52")
+            if p.dst in arkit_rows
+        }
+    schema_id = source_schema
+    mid = mapping_id or ("auto" if source_schema == "arkit52" else "auto-faceshift")
+    data = {
+        "format": "facecast.mapping",
+        "version": 1,
+        "id": mid,
+        "description": (
+            f"Solved by facecast from the CC0 face units: for each {schema_id} shape, the "
+            f"{rig.id} control coordinates (inside the limits, sparse) whose drivers reproduce "
+            "the shape's offsets best (bounded least squares, ridge "
+            f"{ridge:g}); log compression {'on' if log_compression else 'off'}."
+        ),
+        "provenance": "facecast mapping solve (facecast.retarget.solve.solve_geometric)",
+        "source_schema": schema_id,
+        "rig": rig.id,
+        "entries": _entries(rig, rows, log_compression),
+        "steps": _steps(log_compression, JAW_TERMS[schema_id]),
+    }
+    return parse_mapping(data, f"{mid} (solved)")
+
+
+def solve_from_examples(
+    frames: FrameBatch,
+    rig_poses: np.ndarray,
+    rig: ControlRig | str = "mhx-panel",
+    log_compression: bool = False,
+    ridge: float = 1e-6,
+    mapping_id: str = "examples",
+) -> Mapping:
+    """A mapping from example pairs: each frame of ``frames`` and the rig pose a user set for it.
+
+    Parameters
+    ----------
+    frames : FrameBatch
+        N source frames (any schema; the mapping takes that schema).
+    rig_poses : (N, C) float
+        Rig channel values in ``rig.channels`` order (only the control channels are used).
+    """
+    rig = rig if isinstance(rig, ControlRig) else load_rig(rig)
+    nc = rig.n_control_channels
+    u = np.asarray(rig_poses, dtype=np.float64)[:, :nc]
+    if u.shape[0] != len(frames):
+        raise MappingError(f"{len(frames)} frames but {u.shape[0]} rig poses")
+    target = compress_inverse(u) if log_compression else u
+    x = frames.weights.astype(np.float64)
+    k = x.shape[1]
+    a = np.vstack([x, math.sqrt(ridge) * np.eye(k)])
+    b = np.vstack([target, np.zeros((k, nc))])
+    m, *_ = np.linalg.lstsq(a, b, rcond=None)  # (K, nc)
+    rows = {name: m[i] for i, name in enumerate(frames.channels) if np.abs(m[i]).max() > 1e-9}
+    jaw = JAW_TERMS.get(frames.schema.id, {})
+    data = {
+        "format": "facecast.mapping",
+        "version": 1,
+        "id": mapping_id,
+        "description": f"Solved by facecast from {len(frames)} example poses (least squares).",
+        "source_schema": frames.schema.id,
+        "rig": rig.id,
+        "entries": _entries(rig, rows, False),
+        "steps": _steps(log_compression, jaw),
+    }
+    return parse_mapping(data, f"{mapping_id} (solved)")
+
+
+def set_row(
+    mapping: Mapping, source: str, rig_pose: MappingType[str, float], rig: ControlRig | None = None
+) -> Mapping:
+    """Replace the row of ``source`` by the controls of a rig pose (channel → value), keeping
+    every other row; with log compression on, the row is the offset that compresses to the pose."""
+    rig = rig or load_rig(mapping.rig)
+    unknown = [c for c in rig_pose if c not in rig.index or rig.index[c] >= rig.n_control_channels]
+    if unknown:
+        raise MappingError(f"not control channels of {rig.id}: {', '.join(unknown)}")
+    u = np.zeros(rig.n_control_channels)
+    for channel, value in rig_pose.items():
+        u[rig.index[channel]] = value
+    log = mapping.steps["log_compression"]["enabled"]
+    data = mapping.to_dict()
+    data["entries"] = [e for e in data["entries"] if e["source"] != source]
+    data["entries"] += _entries(rig, {source: u}, log)
+    return parse_mapping(data, f"{mapping.id} (edited)")
