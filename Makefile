@@ -37,6 +37,7 @@ test: lint chromium
 bench: $(STAMP)
 	$(PY) benchmarks/retarget.py
 	$(PY) benchmarks/capture.py
+	$(PY) benchmarks/character.py
 
 clean:
 	rm -rf $(VENV) build dist src/*.egg-info .pytest_cache .ruff_cache

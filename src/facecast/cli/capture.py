@@ -130,7 +130,7 @@ def record_cmd(
     if duration is None and frames is None:
         raise FacecastError("give --duration SECONDS or --frames N")
     rx = _receiver(source, port, host, listen_host, allow)
-    err = Console(stderr=True)
+    err = Console(stderr=True, soft_wrap=True)
     with rx:
         err.print(f"recording {rx.spec.name} on {rx.host}:{rx.port} -> {output}")
         try:
@@ -167,7 +167,7 @@ def send(
 
     batch = read_frames(input)
     result = send_frames(batch, protocol, port, host, rate, mode, speed=speed)
-    Console(stderr=True).print(
+    Console(stderr=True, soft_wrap=True).print(
         f"sent {result.frames} frames as {protocol} in {result.seconds:.2f} s"
     )
 
@@ -185,7 +185,7 @@ def export(
         raise FacecastError("only --raw export exists so far (baked curves come with editing)")
     t = load_take(take)
     path = write_raw_csv(t, output)
-    Console(stderr=True).print(f"{len(t)} frames ({t.frames.schema.id}) -> {path}")
+    Console(stderr=True, soft_wrap=True).print(f"{len(t)} frames ({t.frames.schema.id}) -> {path}")
 
 
 def _record_video(video, model, output: Path, frames: int | None, performer: str) -> None:
@@ -200,7 +200,7 @@ def _record_video(video, model, output: Path, frames: int | None, performer: str
         batch, meta={"source": "mediapipe", "video": video, "performer": performer}
     )
     take.save(output)
-    Console(stderr=True).print(f"{len(take)} frames (mediapipe52) -> {output}")
+    Console(stderr=True, soft_wrap=True).print(f"{len(take)} frames (mediapipe52) -> {output}")
 
 
 def _listen_video(video, model, duration: float | None) -> None:

@@ -20,8 +20,9 @@ def demo(
     out: Path = typer.Option(Path("out/demo"), "--out", help="Folder for the demo's outputs."),
 ) -> None:
     """Run the pipeline on built-in material: a six-emotion performance (EMFACS prototypes as
-    ARKit weights) retargeted onto the face board, and a simulated study analysed with the
-    paper's evaluation method."""
+    ARKit weights) streamed over loopback, recorded and retargeted onto the face board, the
+    paper mapping's measured error next to the solved one, and a simulated study analysed with
+    the paper's evaluation method."""
     report = run_demo(out)
     con = Console()
     table = Table(title="six-emotion performance on the mhx-panel face board (paper mapping)")
@@ -47,6 +48,7 @@ def demo(
         f"{s['decode_errors']} errors, {s['drops']} drops -> {report.take}"
     )
     con.print(f"rig channels ({report.channels} columns):             {report.rig_csv}")
+    _mapping_errors(con)
     from facecast.demo.study import run_study_demo
 
     study = run_study_demo(out / "study")
@@ -58,3 +60,28 @@ def demo(
         con.print(f"  J({pair}) mean {mean:.3f}  [{low:.3f}, {high:.3f}]")
     con.print(f"survey for LimeSurvey: {study.survey}")
     con.print(f"report:                {study.report}")
+
+
+def _mapping_errors(con: Console) -> None:
+    """The paper mapping's measured error next to the solved one (needs the CC0 assets)."""
+    from facecast.character.assets import AssetsMissing
+    from facecast.retarget.error import mapping_error
+
+    try:
+        reports = [mapping_error(m) for m in ("paper", "auto")]
+    except AssetsMissing as e:
+        con.print(f"[yellow]mapping error skipped:[/yellow] {e}")
+        return
+    t = Table(title="mapping error on the MakeHuman face (73 standard poses, mm per vertex)")
+    for c in ("mapping", "mean", "p95", "max", "emotions mean"):
+        t.add_column(c, justify="left" if c == "mapping" else "right")
+    for r in reports:
+        o, e = r.overall, r.by_kind()["emotion"]
+        t.add_row(
+            r.mapping,
+            f"{o['mean_mm']:.3f}",
+            f"{o['p95_mm']:.3f}",
+            f"{o['max_mm']:.2f}",
+            f"{e['mean_mm']:.3f}",
+        )
+    con.print(t)

@@ -46,7 +46,7 @@ def design_cmd(
 ) -> None:
     """Write the paper's study design (54 videos: 6 reference, 24 live, 24 rendered) to edit."""
     path = paper_design(videos).save(_out(output))
-    Console(stderr=True).print(f"wrote {path}")
+    Console(stderr=True, soft_wrap=True).print(f"wrote {path}")
 
 
 @eval_app.command("survey")
@@ -57,7 +57,7 @@ def survey_cmd(
     """Generate the survey as LimeSurvey's tab-separated import file (one random page per video)."""
     d = load_design(design)
     path = write_survey(d, output)
-    Console(stderr=True).print(
+    Console(stderr=True, soft_wrap=True).print(
         f"wrote {path}: {len(d.stimuli)} video pages (random_group VIDEOS) + 3 introduction pages"
     )
 
@@ -74,7 +74,7 @@ def import_cmd(
     """Import responses into a study file (all or nothing: nothing is written on an error)."""
     study = read_responses(responses, design, allow_extra=allow_extra)
     path = study.save(_out(output))
-    Console(stderr=True).print(
+    Console(stderr=True, soft_wrap=True).print(
         f"{len(study.respondents)} respondents ({int(study.complete.sum())} complete), "
         f"{study.n_ratings} ratings -> {path}"
     )
@@ -94,7 +94,7 @@ def simulate_cmd(
         d, np.random.default_rng(seed), respondents=respondents, complete=min(complete, respondents)
     )
     path = write_limesurvey_export(study, _out(output))
-    Console(stderr=True).print(f"wrote {path} (simulated, seed {seed})")
+    Console(stderr=True, soft_wrap=True).print(f"wrote {path} (simulated, seed {seed})")
 
 
 @eval_app.command("tables")
@@ -173,7 +173,7 @@ def report_cmd(
     data, paths = write_report(study, _out(output), options)
     if as_json:
         typer.echo(json.dumps(data, indent=1))
-    con = Console(stderr=True)
+    con = Console(stderr=True, soft_wrap=True)
     for row in data["jaccard"]:
         pair = " vs ".join(row["pair"])
         con.print(

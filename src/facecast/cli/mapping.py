@@ -125,7 +125,7 @@ def solve(
     )
     m.save(output)
     o = mapping_error(m).overall
-    Console(stderr=True).print(
+    Console(stderr=True, soft_wrap=True).print(
         f"{len(m.entries)} entries -> {output}; standard poses: mean {o['mean_mm']:.3f} mm, "
         f"p95 {o['p95_mm']:.3f} mm, max {o['max_mm']:.2f} mm"
     )
@@ -146,6 +146,6 @@ def heatmap(
     from facecast.retarget.heatmap import write_heatmap
 
     path, stats = write_heatmap(output, mapping, pose, rig)
-    Console(stderr=True).print(
+    Console(stderr=True, soft_wrap=True).print(
         f"{pose}: mean {stats['mean_mm']:.3f} mm, max {stats['max_mm']:.2f} mm -> {path}"
     )

@@ -28,7 +28,7 @@ def retarget(
 ) -> None:
     """Retarget tracker frames onto the facial control rig (paper §4)."""
     result = retarget_file(input, output, mapping, rig)
-    Console(stderr=True).print(
+    Console(stderr=True, soft_wrap=True).print(
         f"{result.frames} frames ({result.schema}, {result.untracked} untracked) -> "
         f"{len(result.rig_frames.channels)} rig channels in [bold]{result.output}[/bold]"
     )

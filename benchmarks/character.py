@@ -1,0 +1,118 @@
+"""Character benchmarks: face-model evaluation and the automatic mapping solve.
+
+- evaluation: frames per second of ``FaceModel.evaluate`` on the face region (dense deltas, one
+  matrix product) for 2,000 random weight vectors of all 86 shapes, one core, against the same
+  evaluation through the sparse CSR deltas (scipy) and a per-shape loop of numpy adds, in the
+  same run;
+- solve: seconds for ``solve_geometric`` over the full ARKit set (bounded least squares per shape),
+  against one unconstrained ``numpy.linalg.lstsq`` of all shapes at once on the same design matrix.
+
+Targets (issue 4): evaluation ≥ 2,000 frames/s; solve ≤ 60 s. Usage:
+``python benchmarks/character.py [--write-readme]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import time
+from pathlib import Path
+
+import numpy as np
+import scipy.sparse as sp
+from threadpoolctl import threadpool_limits
+
+from facecast.character import FaceModel
+from facecast.retarget.error import mapping_error
+from facecast.retarget.solve import solve_geometric
+from facecast.rig import load_rig
+from facecast.rig.drivers import DriverMatrix
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def best(fn, repeat=3):
+    t = []
+    for _ in range(repeat):
+        s = time.perf_counter()
+        fn()
+        t.append(time.perf_counter() - s)
+    return min(t)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--frames", type=int, default=2000)
+    ap.add_argument("--write-readme", action="store_true")
+    args = ap.parse_args()
+    model = FaceModel.load()
+    rng = np.random.default_rng(0)
+    w = rng.random((args.frames, len(model.shape_names))).astype(np.float32)
+    csr = sp.csr_matrix(model.deltas)
+    with threadpool_limits(1):
+        dense_t = best(lambda: model.evaluate(w))
+        sparse_t = best(lambda: (csr.T @ w.T).T + model.base.reshape(1, -1))
+        small = w[:200]
+
+        def loop():
+            out = np.repeat(model.base.reshape(1, -1), len(small), axis=0)
+            for s in range(len(model.shape_names)):
+                out += small[:, s : s + 1] * model.deltas[s]
+            return out
+
+        loop_t = best(loop) * len(w) / len(small)
+        t = time.perf_counter()
+        solve_geometric(model)
+        solve_t = time.perf_counter() - t
+        rig = load_rig("mhx-panel")
+        pos, neg = DriverMatrix.build(rig, model.shape_names).linear_parts()
+        nc = rig.n_control_channels
+        design = (np.concatenate([pos[:nc], neg[:nc]]) @ model.deltas).T
+        lstsq_t = best(lambda: np.linalg.lstsq(design, model.deltas[:52].T, rcond=None), 1)
+    fps = args.frames / dense_t
+    lines = [
+        "| measurement | result | baseline (same run) | ratio | target |",
+        "|---|---|---|---|---|",
+        f"| face-model evaluation, {len(model.region)} face-region vertices, 86 shapes | "
+        f"{fps:,.0f} frames/s | sparse CSR {args.frames / sparse_t:,.0f} frames/s; per-shape loop "
+        f"{args.frames / loop_t:,.0f} frames/s | "
+        f"{sparse_t / dense_t:.1f}× / {loop_t / dense_t:.1f}× | ≥ 2,000 frames/s |",
+        f"| mapping solve, full ARKit set (50 bounded least squares) | {solve_t:.2f} s | "
+        f"one unconstrained lstsq {lstsq_t:.3f} s | {solve_t / lstsq_t:.0f}× | ≤ 60 s |",
+    ]
+    table = [
+        "",
+        "| mapping | mean mm | p95 mm | max mm | emotions mean mm |",
+        "|---|---|---|---|---|",
+    ]
+    for name in ("paper", "auto"):
+        r = mapping_error(name, model=model)
+        o, e = r.overall, r.by_kind()["emotion"]
+        cells = (o["mean_mm"], o["p95_mm"], o["max_mm"], e["mean_mm"])
+        table.append(f"| {name} | " + " | ".join(f"{v:.3f}" for v in cells) + " |")
+    regions = ["", "| region | paper mean / p95 mm | auto mean / p95 mm |", "|---|---|---|"]
+    rp, ra = (
+        mapping_error("paper", model=model).per_region(),
+        mapping_error("auto", model=model).per_region(),
+    )
+    for k in rp:
+        paper = f"{rp[k]['mean_mm']:.3f} / {rp[k]['p95_mm']:.3f}"
+        auto = f"{ra[k]['mean_mm']:.3f} / {ra[k]['p95_mm']:.3f}"
+        regions.append(f"| {k} | {paper} | {auto} |")
+    out = lines + table + regions
+    print("\n".join(out))
+    if args.write_readme:
+        readme = ROOT / "README.md"
+        new, k = re.subn(
+            r"(<!-- bench:character -->\n).*?(<!-- /bench:character -->)",
+            lambda m: m.group(1) + "\n".join(out) + "\n" + m.group(2),
+            readme.read_text(),
+            flags=re.S,
+        )
+        if k != 1:
+            raise SystemExit("README.md has no <!-- bench:character --> block")
+        readme.write_text(new)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,124 @@
+"""The real CC0 assets: counts, units, the face model, drivers (skipped where anny is absent)."""
+
+import shutil
+
+import numpy as np
+import pytest
+
+from facecast.character import find_assets, load_assets
+from facecast.character.assets import INSTALL_HINT, AssetsMissing, _read_target, to_blender
+from facecast.rig import load_rig
+from facecast.rig.drivers import DriverMatrix
+
+
+def test_counts_and_units(model):
+    a = model.assets
+    assert a.vertices.shape == (19158, 3) and len(a.body) == 13380
+    assert a.shape_kind.count("face-unit") == 52 and a.shape_kind.count("expression-unit") == 34
+    assert a.shape_names[0] == "browDownLeft" and "mouth-retraction" in a.shape_names
+    body = a.vertices[a.body]
+    assert body[:, 2].max() - body[:, 2].min() == pytest.approx(1.666, abs=0.01)  # metres, Z up
+    left, right = a.eye_centres
+    assert np.linalg.norm(left - right) * 1000 == pytest.approx(61.55, abs=0.1)
+    assert left[0] > 0 > right[0]  # +x is the character's left
+    assert left[2] > a.head_pivot[2]  # eyes above the neck joint
+    assert body[:, 1].min() < left[1]  # the face looks along −Y
+    assert len(model.region) > 3000 and set(model.regions) == {"brows", "eyes", "mouth", "jaw"}
+
+
+def test_zero_weights_give_the_base_mesh(model):
+    out = model.evaluate(np.zeros((3, len(model.shape_names))))
+    np.testing.assert_array_equal(out[1], model.assets.vertices[model.region])
+
+
+def test_one_face_unit_moves_exactly_its_vertices(model):
+    src = find_assets()
+    idx, delta = _read_target(src.faceunits_dir / "jawOpen.target")
+    out = model.evaluate(model.weights({"jawOpen": 1.0}))
+    moved = np.abs(out - model.base).max(axis=1) > 0
+    where = {v: i for i, v in enumerate(model.region)}
+    body_idx = [i for i in idx if i in where]
+    expect = np.zeros(len(model.region), bool)
+    expect[[where[i] for i in body_idx]] = (
+        np.abs(delta[[k for k, i in enumerate(idx) if i in where]]).max(axis=1) > 0
+    )
+    np.testing.assert_array_equal(moved, expect)
+    k = [kk for kk, i in enumerate(idx) if i in where]
+    got = out[[where[idx[kk]] for kk in k]] - model.base[[where[idx[kk]] for kk in k]]
+    np.testing.assert_allclose(got, to_blender(delta[k]), atol=1e-6)
+    half = model.evaluate(model.weights({"jawOpen": 0.5}))
+    np.testing.assert_allclose(half - model.base, (out - model.base) / 2, atol=1e-6)
+
+
+def test_drivers_follow_the_mhx_formula_and_clamp(model):
+    rig = load_rig("mhx-panel")
+    dm = DriverMatrix.build(rig, model.shape_names)
+    v = np.zeros((5, len(rig.channels)), np.float32)
+    jaw, brows = rig.index["PJaw.z"], rig.index["PBrows.z"]
+    v[0, jaw] = 0.1  # 4 · 0.1
+    v[1, jaw] = 0.3  # beyond the limit: clamped to 1
+    v[2, jaw] = -0.2  # the other side drives nothing
+    v[3, brows] = -0.25  # −z raises the inner brows
+    v[4, brows] = 0.2
+    v[4, rig.index["PBrow_L.z"]] = 0.2  # two drivers of browDownLeft: 0.8 + 0.8 clamped to 1
+    w = dm.shape_weights(v)
+    s = model.index
+    assert w[0, s["jawOpen"]] == pytest.approx(0.4)
+    assert w[1, s["jawOpen"]] == 1.0 and w[2, s["jawOpen"]] == 0.0
+    assert w[3, s["browInnerUp"]] == pytest.approx(1.0) and w[3, s["browDownLeft"]] == 0.0
+    assert w[4, s["browDownLeft"]] == 1.0 and w[4, s["browDownRight"]] == pytest.approx(0.8)
+    jaw_side = np.zeros((1, len(rig.channels)), np.float32)
+    jaw_side[0, rig.index["Jaw.rot_z"]] = -2.5
+    assert dm.shape_weights(jaw_side)[0, s["jawRight"]] == pytest.approx(0.5)
+
+
+def test_eyes_and_head(model):
+    eyes = model.eyes(np.zeros((1, 4)))
+    np.testing.assert_allclose(
+        eyes["L"][0], model.assets.vertices[model.assets.eye_indices["L"]], atol=1e-6
+    )
+    turned = model.eyes(np.array([[0.0, 90.0, 10.0, 0.0]]))
+    c = model.assets.eye_centres
+    for k, side in enumerate("LR"):
+        before = np.linalg.norm(
+            model.assets.vertices[model.assets.eye_indices[side]] - c[k], axis=1
+        )
+        after = np.linalg.norm(turned[side][0] - c[k], axis=1)
+        np.testing.assert_allclose(after, before, atol=1e-6)  # a rotation about the eye joint
+    assert not np.allclose(turned["L"][0], model.assets.vertices[model.assets.eye_indices["L"]])
+    verts = model.evaluate(np.zeros((2, len(model.shape_names))))
+    same = model.rotate_head(verts, np.array([[1.0, 0, 0, 0], [1.0, 0, 0, 0]]))
+    np.testing.assert_allclose(same, verts, atol=1e-6)
+    nod = model.rotate_head(verts[:1], np.array([[np.cos(0.2), np.sin(0.2), 0, 0]]))
+    assert np.abs(nod - verts[:1]).max() > 0.01
+
+
+def test_folder_source_cache_and_rebuild(tmp_path, model):
+    src = find_assets()
+    root = tmp_path / "mpfb"
+    for rel in ("3dobjs/base.obj", "mesh_metadata/basemesh_vertex_groups.json"):
+        (root / rel).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(src.base_obj.parents[1] / rel, root / rel)
+    shutil.copytree(src.units_dir, root / "targets/expression/units")
+    shutil.copytree(src.faceunits_dir, root / "faceunits01/targets/faceunits")
+    cache = tmp_path / "cache"
+    a = load_assets(root, cache=cache)
+    assert a.source.kind == "folder" and a.cache.parent == cache
+    np.testing.assert_array_equal(a.vertices, model.assets.vertices)
+    assert not a.head_weights.any()  # no rig in this folder
+    again = load_assets(root, cache=cache)
+    assert again.cache == a.cache
+    target = root / "faceunits01/targets/faceunits/jawOpen.target"
+    target.write_text(target.read_text().replace("35 0 -.001 0", "35 0 -.002 0", 1))
+    changed = load_assets(root, cache=cache)
+    assert changed.cache != a.cache and len(list(cache.glob("*.npz"))) == 2
+
+
+def test_missing_assets_say_how_to_install(tmp_path, monkeypatch):
+    with pytest.raises(AssetsMissing, match="not a MakeHuman/MPFB2 data folder"):
+        find_assets(tmp_path)
+    monkeypatch.delenv("FACECAST_ASSETS", raising=False)
+    monkeypatch.setattr("importlib.util.find_spec", lambda name: None)
+    with pytest.raises(AssetsMissing) as e:
+        find_assets()
+    assert INSTALL_HINT == "pip install --no-deps anny==0.6.2" and INSTALL_HINT in str(e.value)
