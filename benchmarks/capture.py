@@ -14,7 +14,6 @@ Targets (issue 3): ≥ 100,000 frames/s decode for FaceShift and Live Link Face;
 from __future__ import annotations
 
 import argparse
-import re
 import struct
 import subprocess
 import sys
@@ -31,7 +30,8 @@ from facecast.sources.registry import FaceShiftDatagramDecoder
 from facecast.sources.send import encode_frames
 from facecast.sources.transport import Receiver
 
-ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from common import write_readme_block
 
 
 def packets(n: int):
@@ -131,16 +131,7 @@ def main() -> None:
         lines.append(f"| {fps:,.0f} frames/s | {n} | {p50:.3f} ms | {p99:.3f} ms | {target} |")
     print("\n".join(lines))
     if args.write_readme:
-        readme = ROOT / "README.md"
-        new, k = re.subn(
-            r"(<!-- bench:capture -->\n).*?(<!-- /bench:capture -->)",
-            lambda m: m.group(1) + "\n".join(lines) + "\n" + m.group(2),
-            readme.read_text(),
-            flags=re.S,
-        )
-        if k != 1:
-            raise SystemExit("README.md has no <!-- bench:capture --> block")
-        readme.write_text(new)
+        write_readme_block("capture", lines)
 
 
 if __name__ == "__main__":

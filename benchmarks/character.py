@@ -14,7 +14,7 @@ Targets (issue 4): evaluation ≥ 2,000 frames/s; solve ≤ 60 s. Usage:
 from __future__ import annotations
 
 import argparse
-import re
+import sys
 import time
 from pathlib import Path
 
@@ -28,16 +28,8 @@ from facecast.retarget.solve import solve_geometric
 from facecast.rig import load_rig
 from facecast.rig.drivers import DriverMatrix
 
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def best(fn, repeat=3):
-    t = []
-    for _ in range(repeat):
-        s = time.perf_counter()
-        fn()
-        t.append(time.perf_counter() - s)
-    return min(t)
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from common import best, write_readme_block
 
 
 def main() -> None:
@@ -102,16 +94,7 @@ def main() -> None:
     out = lines + table + regions
     print("\n".join(out))
     if args.write_readme:
-        readme = ROOT / "README.md"
-        new, k = re.subn(
-            r"(<!-- bench:character -->\n).*?(<!-- /bench:character -->)",
-            lambda m: m.group(1) + "\n".join(out) + "\n" + m.group(2),
-            readme.read_text(),
-            flags=re.S,
-        )
-        if k != 1:
-            raise SystemExit("README.md has no <!-- bench:character --> block")
-        readme.write_text(new)
+        write_readme_block("character", out)
 
 
 if __name__ == "__main__":

@@ -16,8 +16,7 @@ from __future__ import annotations
 
 import argparse
 import math
-import re
-import time
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -27,7 +26,8 @@ from facecast.frames import FrameBatch
 from facecast.retarget import Retargeter, load_mapping
 from facecast.rig import load_rig
 
-ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from common import best, write_readme_block
 
 
 def addon_baseline(names, weights, tracked, head, eyes, mapping, controllers, free):
@@ -85,15 +85,6 @@ def make_frames(n: int, rng: np.random.Generator) -> FrameBatch:
         head_rotation=head,
         eyes=rng.uniform(-20, 20, (n, 4)),
     )
-
-
-def best(fn, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return min(times)
 
 
 def main() -> dict[str, float]:
@@ -190,20 +181,8 @@ def main() -> dict[str, float]:
     print("\n".join(lines))
     print(f"(outputs of the two implementations agree to {err:.1e})")
     if args.write_readme:
-        readme = ROOT / "README.md"
-        text = readme.read_text()
-        block = "\n".join(
-            ["| measurement | result | vs baseline | target |", "|---|---|---|---|", *lines]
-        )
-        new, n = re.subn(
-            r"(<!-- bench:retarget -->\n).*?(<!-- /bench:retarget -->)",
-            lambda m: m.group(1) + block + "\n" + m.group(2),
-            text,
-            flags=re.S,
-        )
-        if n != 1:
-            raise SystemExit("README.md has no <!-- bench:retarget --> block")
-        readme.write_text(new)
+        block = ["| measurement | result | vs baseline | target |", "|---|---|---|---|", *lines]
+        write_readme_block("retarget", block)
     return results
 
 

@@ -1,0 +1,34 @@
+"""Helpers shared by the benchmark scripts: best-of timing and writing figures into the README."""
+
+from __future__ import annotations
+
+import re
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def best(fn: Callable[[], object], repeat: int = 3) -> float:
+    """The fastest of ``repeat`` runs, in seconds."""
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return min(times)
+
+
+def write_readme_block(name: str, lines: list[str]) -> None:
+    """Replace the README's ``<!-- bench:NAME -->`` … ``<!-- /bench:NAME -->`` block."""
+    readme = ROOT / "README.md"
+    new, n = re.subn(
+        rf"(<!-- bench:{name} -->\n).*?(<!-- /bench:{name} -->)",
+        lambda m: m.group(1) + "\n".join(lines) + "\n" + m.group(2),
+        readme.read_text(),
+        flags=re.S,
+    )
+    if n != 1:
+        raise SystemExit(f"README.md has no <!-- bench:{name} --> block")
+    readme.write_text(new)
