@@ -4,7 +4,11 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test lint bench setup clean chromium
+BLENDER_VENV := .venv-blender
+BLENDER_PY   := $(BLENDER_VENV)/bin/python
+BLENDER_STAMP := $(BLENDER_VENV)/.installed
+
+.PHONY: demo test lint bench setup clean chromium blender-env
 
 setup: $(STAMP)
 
@@ -31,7 +35,16 @@ chromium:
 			apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
 		else echo "chromium is not installed and this is not root: browser tests will be skipped"; fi; }
 
-test: lint chromium
+# Blender as a Python module, in its own environment (bpy pins its own numpy): the Blender tests
+# run their scripts with it, so the core environment stays free of bpy.
+blender-env: $(BLENDER_STAMP)
+
+$(BLENDER_STAMP):
+	test -x $(BLENDER_PY) || $(PYTHON) -m venv $(BLENDER_VENV)
+	$(BLENDER_PY) -m pip install --quiet "bpy==4.5.*"
+	touch $(BLENDER_STAMP)
+
+test: lint chromium blender-env
 	$(PY) -m pytest -q
 
 bench: $(STAMP)
@@ -40,4 +53,4 @@ bench: $(STAMP)
 	$(PY) benchmarks/character.py
 
 clean:
-	rm -rf $(VENV) build dist src/*.egg-info .pytest_cache .ruff_cache
+	rm -rf $(VENV) $(BLENDER_VENV) build dist src/*.egg-info .pytest_cache .ruff_cache

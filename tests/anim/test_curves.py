@@ -1,0 +1,36 @@
+import numpy as np
+import pytest
+
+from facecast.anim import BEZIER, CONSTANT, LINEAR, Curve
+
+
+def test_interpolations():
+    x, y = [0, 10, 20], [0.0, 1.0, 0.0]
+    assert Curve(x, y, [CONSTANT] * 3).evaluate([5, 15]).tolist() == [0.0, 1.0]
+    assert Curve(x, y, [LINEAR] * 3).evaluate([5, 15]).tolist() == [0.5, 0.5]
+    b = Curve(x, y, [BEZIER] * 3)
+    v = b.evaluate(np.linspace(0, 20, 201))
+    assert v.max() == pytest.approx(1.0) and v.min() == pytest.approx(0.0)  # clamped: no overshoot
+    assert b.evaluate([-5, 0, 10, 20, 30]).tolist() == [0.0, 0.0, 1.0, 0.0, 0.0]
+
+
+def test_auto_clamped_handles_are_flat_at_extrema_and_ends():
+    c = Curve([0, 10, 20, 30], [0.0, 1.0, 0.5, 2.0])
+    assert c.left[1, 1] == c.right[1, 1] == 1.0  # extremum
+    assert c.left[0, 1] == c.right[0, 1] == 0.0 and c.left[3, 1] == c.right[3, 1] == 2.0
+    assert c.left[2, 0] < 20 < c.right[2, 0]
+
+
+def test_monotonic_keys_never_overshoot():
+    rng = np.random.default_rng(0)
+    y = np.cumsum(rng.random(30))
+    c = Curve(np.arange(30) * 3.0, y)
+    v = c.evaluate(np.linspace(0, 87, 2000))
+    assert (np.diff(v) >= -1e-9).all()
+
+
+def test_bad_keys():
+    with pytest.raises(ValueError, match="strictly increasing"):
+        Curve([0, 1, 1], [0, 0, 0])
+    with pytest.raises(ValueError, match="same length"):
+        Curve([0, 1], [0])
