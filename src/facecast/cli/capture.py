@@ -175,17 +175,30 @@ def send(
 def export(
     take: Path = typer.Argument(..., help="Take (.fctake or an interrupted recording's .journal)."),
     output: Path = typer.Option(..., "-o", "--output", help="CSV to write."),
-    raw: bool = typer.Option(False, "--raw", help="The raw stream (required for now)."),
+    raw: bool = typer.Option(False, "--raw", help="The raw stream."),
+    sampled: bool = typer.Option(False, "--sampled", help="The rig curves at every frame."),
+    fps: float = typer.Option(
+        None, "--fps", help="With --sampled: frame rate (default the take's)."
+    ),
 ) -> None:
-    """Export a take's raw stream as CSV (time, tracked, head, eyes, then its channels)."""
+    """Export a take as CSV: the raw stream (--raw) or the rig curves sampled (--sampled)."""
     from facecast.export.rawcsv import write_raw_csv
     from facecast.takes import load_take
 
-    if not raw:
-        raise FacecastError("only --raw export exists so far (baked curves come with editing)")
+    if raw == sampled:
+        raise FacecastError("choose --raw (the raw stream) or --sampled (the rig curves)")
     t = load_take(take)
-    path = write_raw_csv(t, output)
-    Console(stderr=True, soft_wrap=True).print(f"{len(t)} frames ({t.frames.schema.id}) -> {path}")
+    if raw:
+        path = write_raw_csv(t, output)
+        msg = f"{len(t)} frames ({t.frames.schema.id}) -> {path}"
+    else:
+        from facecast.anim.ops import sampled_table
+        from facecast.export.tablecsv import write_csv_table
+
+        cols, table = sampled_table(t, fps)
+        path = write_csv_table(output, cols, table, ["%d", "%.6f"] + ["%.9g"] * (len(cols) - 2))
+        msg = f"{len(table)} frames x {len(cols) - 2} rig channels -> {path}"
+    Console(stderr=True, soft_wrap=True).print(msg)
 
 
 def _record_video(video, model, output: Path, frames: int | None, performer: str) -> None:

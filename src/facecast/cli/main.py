@@ -8,7 +8,7 @@ import sys
 import typer
 
 from facecast import __version__
-from facecast.cli import capture, character, demo, evaluation, mapping, retarget
+from facecast.cli import authoring, capture, character, demo, evaluation, mapping, retarget
 from facecast.errors import FacecastError
 
 app = typer.Typer(
@@ -38,6 +38,7 @@ def _root(
 
 retarget.register(app)
 capture.register(app)
+authoring.register(app)
 mapping.register(app)
 evaluation.register(app)
 character.register(app)

@@ -22,6 +22,7 @@ import numpy as np
 from facecast.channels import get_schema
 from facecast.errors import FacecastError, TakeError
 from facecast.frames import FrameBatch
+from facecast.takes.curveset import CURVE_ARRAYS, CurveSet
 
 __all__ = ["FORMAT", "Take", "load_take"]
 
@@ -50,6 +51,7 @@ class Take:
     source_time: np.ndarray
     receive_time: np.ndarray
     meta: dict[str, Any] = field(default_factory=dict)
+    curves: CurveSet | None = None
 
     def __post_init__(self) -> None:
         n = len(self.frames)
@@ -73,6 +75,10 @@ class Take:
         recv = np.zeros(n) if receive_time is None else receive_time
         return Take(frames, frames.time.copy(), recv, dict(meta or {}))
 
+    def with_curves(self, curves: CurveSet | None) -> Take:
+        """The same take with other rig curves (the raw frames are never touched)."""
+        return Take(self.frames, self.source_time, self.receive_time, dict(self.meta), curves)
+
     def save(self, path: str | os.PathLike) -> Path:
         """Write the ``.fctake`` file atomically (a temporary file renamed into place)."""
         path = Path(path)
@@ -92,6 +98,15 @@ class Take:
             "meta": self.meta,
             "arrays": {k: f"raw/{k}.npy" for k in arrays},
         }
+        if self.curves is not None:
+            c = self.curves
+            header["curves"] = {
+                "fps": c.fps,
+                "channels": list(c.channels),
+                "meta": c.meta,
+                "arrays": {k: f"curves/{k}.npy" for k in CURVE_ARRAYS},
+            }
+            arrays.update({f"curves/{k}": v for k, v in c.arrays().items()})
         tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
         try:
             with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=1) as z:
@@ -99,7 +114,8 @@ class Take:
                 for name, arr in arrays.items():
                     buf = io.BytesIO()
                     np.save(buf, np.ascontiguousarray(arr), allow_pickle=False)
-                    z.writestr(f"raw/{name}.npy", buf.getvalue())
+                    member = f"{name}.npy" if name.startswith("curves/") else f"raw/{name}.npy"
+                    z.writestr(member, buf.getvalue())
             os.replace(tmp, path)
         except OSError as e:
             tmp.unlink(missing_ok=True)
@@ -117,7 +133,15 @@ def _load_zip(path: Path) -> Take:
             arrays = {}
             for name, member in header["arrays"].items():
                 arrays[name] = np.load(io.BytesIO(z.read(member)), allow_pickle=False)
-    except (zipfile.BadZipFile, KeyError, ValueError, OSError) as e:
+            curves = None
+            if "curves" in header:
+                ch = header["curves"]
+                ca = {
+                    k: np.load(io.BytesIO(z.read(m)), allow_pickle=False)
+                    for k, m in ch["arrays"].items()
+                }
+                curves = CurveSet(ch["fps"], tuple(ch["channels"]), meta=ch.get("meta", {}), **ca)
+    except (zipfile.BadZipFile, KeyError, ValueError, TypeError, OSError) as e:
         raise TakeError(f"not a readable take file: {e}", file=shown) from e
     schema = get_schema(header["schema"])
     if list(schema.channels) != header.get("channels", list(schema.channels)):
@@ -126,7 +150,9 @@ def _load_zip(path: Path) -> Take:
         frames = FrameBatch(
             **{k: arrays[k] for k in _RAW}, schema=schema, source=header.get("source", {})
         )
-        return Take(frames, arrays["source_time"], arrays["receive_time"], header.get("meta", {}))
+        return Take(
+            frames, arrays["source_time"], arrays["receive_time"], header.get("meta", {}), curves
+        )
     except (KeyError, FacecastError) as e:
         raise TakeError(f"inconsistent take: {e}", file=shown) from e
 

@@ -1,0 +1,95 @@
+"""Take-level authoring operations shared by the CLI and scripts: bake, simplify, sample."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from facecast.anim.bake import OneEuro, bake
+from facecast.anim.simplify import simplify_samples
+from facecast.anim.store import curves_from_baked, curves_from_set, sample, set_from_curves
+from facecast.errors import TakeError
+from facecast.rig import load_rig
+from facecast.takes import Take, load_take
+
+__all__ = ["SimplifyReport", "bake_take", "sampled_table", "simplify_take"]
+
+
+def bake_take(
+    path: str | os.PathLike,
+    fps: float = 30.0,
+    mapping: str = "paper",
+    rig: str | None = None,
+    filter: OneEuro | None = None,
+    output: str | os.PathLike | None = None,
+) -> Take:
+    """Bake a take's raw frames onto the rig; writes the take (in place unless ``output``)."""
+    take = load_take(path)
+    baked = bake(take, mapping, rig, fps, filter=filter)
+    meta = {
+        "rig": baked.rig.id,
+        "mapping": baked.mapping,
+        "made_by": "bake",
+        "filter": None if filter is None else filter.__dict__,
+    }
+    out = take.with_curves(set_from_curves(curves_from_baked(baked), fps, meta))
+    out.save(output or path)
+    return out
+
+
+@dataclass(frozen=True)
+class SimplifyReport:
+    take: Take
+    keys_before: int
+    keys_after: int
+    max_error: float
+    path: Path
+
+
+def simplify_take(
+    path: str | os.PathLike,
+    max_error: float,
+    align: bool = False,
+    output: str | os.PathLike | None = None,
+) -> SimplifyReport:
+    """Simplify a baked take's curves within ``max_error`` rig units (measured at every frame)."""
+    if not max_error > 0:
+        raise TakeError(f"--max-error must be positive, not {max_error}")
+    take = load_take(path)
+    if take.curves is None:
+        raise TakeError("the take has no curves yet: run facecast bake first", file=os.fspath(path))
+    cs = take.curves
+    curves = curves_from_set(cs)
+    first = min(float(c.x[0]) for c in curves.values() if len(c))
+    last = max(float(c.x[-1]) for c in curves.values() if len(c))
+    frames = np.arange(np.floor(first), np.floor(last) + 1)
+    values = sample(curves, frames, cs.channels)
+    groups = None
+    if align:
+        rig = load_rig(cs.meta.get("rig", "mhx-panel"))
+        groups = [[f"{c.name}.{a}" for a in c.axes] for c in rig.controls]
+        groups = [[n for n in g if n in cs.channels] for g in groups]
+    res = simplify_samples(frames, values, list(cs.channels), max_error, groups)
+    meta = {**cs.meta, "made_by": "simplify", "max_error": max_error, "aligned": align}
+    out = take.with_curves(set_from_curves(res.curves, cs.fps, meta))
+    target = Path(output or path)
+    out.save(target)
+    return SimplifyReport(out, cs.keys, res.keys_after, res.worst(), target)
+
+
+def sampled_table(take: Take, fps: float | None = None) -> tuple[list[str], np.ndarray]:
+    """Columns ``frame,time`` then every rig channel, at every frame of the curves."""
+    if take.curves is None:
+        raise TakeError("the take has no curves: run facecast bake first")
+    cs = take.curves
+    rate = fps or cs.fps
+    curves = curves_from_set(cs)
+    last = max(float(c.x[-1]) for c in curves.values() if len(c)) / cs.fps
+    frames = np.arange(int(np.floor(last * rate + 1e-9)) + 1)
+    scene = frames * cs.fps / rate
+    values = sample(curves, scene, cs.channels)
+    table = np.column_stack([frames, frames / rate, values])
+    return ["frame", "time", *cs.channels], table

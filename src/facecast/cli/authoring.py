@@ -1,0 +1,54 @@
+"""``facecast bake`` and ``facecast simplify``: the take on the control rig."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+from rich.console import Console
+
+from facecast.errors import FacecastError
+
+
+def register(app: typer.Typer) -> None:
+    app.command("bake")(bake)
+    app.command("simplify")(simplify)
+
+
+def bake(
+    take: Path = typer.Argument(..., help="Take (.fctake)."),
+    fps: float = typer.Option(30.0, "--fps", help="Scene frame rate (the paper's 30)."),
+    filter: str = typer.Option(
+        None, "--filter", help="one-euro to smooth jitter (off by default)."
+    ),
+    mapping: str = typer.Option("paper", "--mapping", "-m", help="Mapping preset or file."),
+    rig: str = typer.Option(None, "--rig", help="Rig id or file (default: the mapping's)."),
+    output: Path = typer.Option(None, "-o", "--output", help="Write here instead of in place."),
+) -> None:
+    """Bake the take's raw stream onto the rig: one key per frame per rig channel."""
+    from facecast.anim.bake import OneEuro
+    from facecast.anim.ops import bake_take
+
+    if filter not in (None, "one-euro"):
+        raise FacecastError(f"unknown filter {filter!r} (filters: one-euro)")
+    out = bake_take(take, fps, mapping, rig, OneEuro() if filter else None, output)
+    Console(stderr=True, soft_wrap=True).print(
+        f"{len(out)} raw frames -> {out.curves.keys} keys on {len(out.curves.channels)} channels "
+        f"at {fps:g} fps -> {output or take}"
+    )
+
+
+def simplify(
+    take: Path = typer.Argument(..., help="Baked take (.fctake)."),
+    max_error: float = typer.Option(..., "--max-error", help="Largest deviation, rig units."),
+    align: bool = typer.Option(False, "--align", help="Axes of one control share their keys."),
+    output: Path = typer.Option(None, "-o", "--output", help="Write here instead of in place."),
+) -> None:
+    """Reduce keys with a guaranteed maximum error (measured at every frame)."""
+    from facecast.anim.ops import simplify_take
+
+    r = simplify_take(take, max_error, align, output)
+    Console(stderr=True, soft_wrap=True).print(
+        f"keys {r.keys_before} -> {r.keys_after} ({r.keys_after / max(r.keys_before, 1):.1%}), "
+        f"measured max error {r.max_error:.6g} <= {max_error:g} -> {r.path}"
+    )
