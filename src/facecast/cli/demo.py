@@ -48,6 +48,12 @@ def demo(
         f"{s['decode_errors']} errors, {s['drops']} drops -> {report.take}"
     )
     con.print(f"rig channels ({report.channels} columns):             {report.rig_csv}")
+    a = report.authoring
+    con.print(
+        f"baked at 30 fps and simplified: {a['keys_before']} -> {a['keys_after']} keys, measured "
+        f"max error {a['max_error']:.4f} (bound 0.002) -> {a['simplified']}"
+    )
+    con.print(f"stored in the Gesticon as clip {a['clip']}: {a['gesticon']}")
     _mapping_errors(con)
     from facecast.demo.study import run_study_demo
 

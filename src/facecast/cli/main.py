@@ -8,7 +8,16 @@ import sys
 import typer
 
 from facecast import __version__
-from facecast.cli import authoring, capture, character, demo, evaluation, mapping, retarget
+from facecast.cli import (
+    authoring,
+    capture,
+    character,
+    demo,
+    evaluation,
+    gesticon,
+    mapping,
+    retarget,
+)
 from facecast.errors import FacecastError
 
 app = typer.Typer(
@@ -39,6 +48,7 @@ def _root(
 retarget.register(app)
 capture.register(app)
 authoring.register(app)
+gesticon.register(app)
 mapping.register(app)
 evaluation.register(app)
 character.register(app)

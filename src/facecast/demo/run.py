@@ -43,6 +43,7 @@ class DemoReport:
     stats: dict
     channels: int
     rows: list[EmotionRow]
+    authoring: dict
 
 
 def stream_and_record(batch, take_path: Path, speed: float = 4.0) -> tuple[Path, dict]:
@@ -67,6 +68,29 @@ def stream_and_record(batch, take_path: Path, speed: float = 4.0) -> tuple[Path,
     return result.path, result.stats
 
 
+def author(take: Path, out: Path) -> dict:
+    """Bake the take at 30 fps, simplify it within 0.002 rig units, store it in a Gesticon."""
+    from facecast.anim.ops import bake_take, simplify_take
+    from facecast.gesticon import Gesticon
+
+    baked = out / "take_baked.fctake"
+    bake_take(take, 30.0, "paper", output=baked)
+    simple = simplify_take(baked, 0.002, output=out / "take_simplified.fctake")
+    db = out / "gesticon.sqlite"
+    db.unlink(missing_ok=True)
+    lib = Gesticon(db)
+    clip = lib.add(simple.take, "six emotions (demo)", "emotion", None, ["demo", "six-emotions"])
+    return {
+        "baked": baked,
+        "simplified": simple.path,
+        "keys_before": simple.keys_before,
+        "keys_after": simple.keys_after,
+        "max_error": simple.max_error,
+        "gesticon": db,
+        "clip": clip,
+    }
+
+
 def run_demo(out: str | Path, *, top: int = 4) -> DemoReport:
     """Run the demo into folder ``out`` (created if needed)."""
     out = Path(out)
@@ -75,6 +99,7 @@ def run_demo(out: str | Path, *, top: int = 4) -> DemoReport:
     perf = write_frames_csv(batch, out / "performance_arkit52.csv")
     take, stats = stream_and_record(batch, out / "take_livelinkface.fctake")
     result = retarget_file(take, out / "rig_mhx-panel.csv", "paper")
+    authoring = author(take, out)
     frames = result.rig_frames
     n_ctrl = frames.rig.n_control_channels
     rows = []
@@ -92,5 +117,13 @@ def run_demo(out: str | Path, *, top: int = 4) -> DemoReport:
             )
         )
     return DemoReport(
-        perf, take, result.output, len(frames), len(batch), stats, len(frames.channels), rows
+        perf,
+        take,
+        result.output,
+        len(frames),
+        len(batch),
+        stats,
+        len(frames.channels),
+        rows,
+        authoring,
     )

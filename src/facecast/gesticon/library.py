@@ -1,0 +1,412 @@
+"""Clip library on SQL through SQLAlchemy Core (SQLite by default; any SQLAlchemy URL works).
+
+A clip holds a take's rig curves (and optionally its raw stream), the rig and mapping ids, fps,
+duration and its classification: name, category (emotion, gesture, sign-language gloss, viseme,
+…), intended emotion, tags, performer, notes, created/modified. The schema is created and
+upgraded by named migrations, each applied in a transaction and recorded in
+``gesticon_migrations``. SQLite runs in WAL mode with a busy timeout so that writers in several
+processes wait for each other instead of failing; every write is one transaction.
+
+Curves and raw frames are stored as the ``.fctake`` bytes of the clip's take (no pickle).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+from sqlalchemy import (
+    Column,
+    Float,
+    ForeignKey,
+    Integer,
+    LargeBinary,
+    MetaData,
+    String,
+    Table,
+    Text,
+    create_engine,
+    delete,
+    event,
+    func,
+    insert,
+    or_,
+    select,
+    update,
+)
+from sqlalchemy.engine import Engine
+from sqlalchemy.exc import SQLAlchemyError
+
+from facecast.errors import FacecastError, TakeError
+from facecast.takes import Take, load_take
+
+__all__ = ["CATEGORIES", "MIGRATIONS", "Clip", "Gesticon", "GesticonError", "default_db_path"]
+
+CATEGORIES = ("emotion", "gesture", "gloss", "viseme", "expression", "other")
+
+
+class GesticonError(FacecastError):
+    """A clip library problem (missing database, unknown clip, bad clip file)."""
+
+
+def default_db_path() -> Path:
+    """``$FACECAST_GESTICON``, else ``$XDG_DATA_HOME/facecast/gesticon.sqlite``."""
+    env = os.environ.get("FACECAST_GESTICON")
+    if env:
+        return Path(env)
+    base = os.environ.get("XDG_DATA_HOME") or str(Path.home() / ".local" / "share")
+    return Path(base) / "facecast" / "gesticon.sqlite"
+
+
+metadata = MetaData()
+clips = Table(
+    "clips",
+    metadata,
+    Column("id", Integer, primary_key=True),
+    Column("name", String(200), nullable=False),
+    Column("category", String(40), nullable=False),
+    Column("emotion", String(40)),
+    Column("performer", String(200)),
+    Column("notes", Text),
+    Column("fps", Float, nullable=False),
+    Column("duration", Float, nullable=False),
+    Column("rig", String(100)),
+    Column("mapping", String(100)),
+    Column("has_raw", Integer, nullable=False),
+    Column("take", LargeBinary, nullable=False),
+    Column("created", String(40), nullable=False),
+    Column("modified", String(40), nullable=False),
+)
+tags = Table(
+    "clip_tags",
+    metadata,
+    Column("clip_id", Integer, ForeignKey("clips.id", ondelete="CASCADE"), nullable=False),
+    Column("tag", String(100), nullable=False),
+)
+migrations_table = Table(
+    "gesticon_migrations",
+    metadata,
+    Column("version", Integer, primary_key=True),
+    Column("name", String(100), nullable=False),
+    Column("applied", String(40), nullable=False),
+)
+
+#: (version, name, statements): applied in order, each in its own transaction.
+MIGRATIONS: list[tuple[int, str, list[str]]] = [
+    (1, "create clips and tags", []),  # created from the table definitions
+    (
+        2,
+        "index classification",
+        [
+            "CREATE INDEX IF NOT EXISTS ix_clips_category ON clips (category)",
+            "CREATE INDEX IF NOT EXISTS ix_clips_emotion ON clips (emotion)",
+            "CREATE INDEX IF NOT EXISTS ix_tags_tag ON clip_tags (tag)",
+        ],
+    ),
+]
+
+
+def _now() -> str:
+    return datetime.now(UTC).isoformat(timespec="seconds")
+
+
+@dataclass(frozen=True)
+class Clip:
+    """A clip's record (the take bytes are loaded only on request)."""
+
+    id: int
+    name: str
+    category: str
+    emotion: str | None
+    performer: str | None
+    notes: str | None
+    fps: float
+    duration: float
+    rig: str | None
+    mapping: str | None
+    has_raw: bool
+    created: str
+    modified: str
+    tags: tuple[str, ...] = field(default=())
+
+    def to_dict(self) -> dict[str, Any]:
+        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.__dict__.items()}
+
+
+def _take_bytes(take: Take, keep_raw: bool) -> bytes:
+    if not keep_raw:
+        n = min(len(take), 1)
+        take = Take(take.frames.select(slice(0, n)), take.source_time[:n], take.receive_time[:n],
+                    {**take.meta, "raw_dropped": True}, take.curves)  # fmt: skip
+    with tempfile.TemporaryDirectory() as tmp:
+        p = take.save(Path(tmp) / "clip.fctake")
+        return p.read_bytes()
+
+
+def _load_take_bytes(data: bytes) -> Take:
+    with tempfile.TemporaryDirectory() as tmp:
+        p = Path(tmp) / "clip.fctake"
+        p.write_bytes(data)
+        return load_take(p)
+
+
+class Gesticon:
+    """A clip library.
+
+    Parameters
+    ----------
+    db : path or SQLAlchemy URL, optional
+        Default :func:`default_db_path`. A path's folder must exist unless ``create``.
+    create : bool
+        Create the database (and its folder) when missing; otherwise a missing file is an error.
+    """
+
+    def __init__(self, db: str | os.PathLike | None = None, create: bool = True) -> None:
+        target = db if db is not None else default_db_path()
+        text = os.fspath(target)
+        if "://" in text:
+            url = text
+        else:
+            path = Path(text)
+            if not path.exists():
+                if not create:
+                    raise GesticonError("no such clip library (add a clip to create it)", file=text)
+                path.parent.mkdir(parents=True, exist_ok=True)
+            url = f"sqlite:///{path}"
+        self.url = url
+        self.engine: Engine = create_engine(url, future=True)
+        if url.startswith("sqlite"):
+
+            @event.listens_for(self.engine, "connect")
+            def _pragmas(dbapi_conn, _record) -> None:
+                cur = dbapi_conn.cursor()
+                cur.execute("PRAGMA journal_mode=WAL")
+                cur.execute("PRAGMA busy_timeout=30000")
+                cur.execute("PRAGMA foreign_keys=ON")
+                cur.close()
+
+        try:
+            self.migrate()
+        except SQLAlchemyError as e:
+            raise GesticonError(
+                f"cannot open the clip library: {e.__class__.__name__}: {e}", file=text
+            ) from e
+
+    def migrate(self) -> list[int]:
+        """Apply pending migrations; returns the versions applied."""
+        applied = []
+        with self.engine.begin() as conn:
+            migrations_table.create(conn, checkfirst=True)
+        for version, name, statements in MIGRATIONS:
+            with self.engine.begin() as conn:
+                done = conn.execute(
+                    select(migrations_table.c.version).where(migrations_table.c.version == version)
+                ).first()
+                if done:
+                    continue
+                if version == 1:
+                    metadata.create_all(conn, tables=[clips, tags])
+                for sql in statements:
+                    conn.exec_driver_sql(sql)
+                conn.execute(
+                    insert(migrations_table).values(version=version, name=name, applied=_now())
+                )
+                applied.append(version)
+        return applied
+
+    def schema_version(self) -> int:
+        with self.engine.connect() as conn:
+            return int(conn.execute(select(func.max(migrations_table.c.version))).scalar() or 0)
+
+    # -- writing
+
+    def add(
+        self,
+        take: Take,
+        name: str,
+        category: str = "other",
+        emotion: str | None = None,
+        tags_: list[str] | None = None,
+        performer: str | None = None,
+        notes: str | None = None,
+        keep_raw: bool = True,
+    ) -> int:
+        """Store a baked take as a clip; returns its id."""
+        if take.curves is None:
+            raise GesticonError("the take has no curves: run facecast bake first")
+        if not name.strip():
+            raise GesticonError("a clip needs a name")
+        if category not in CATEGORIES:
+            raise GesticonError(
+                f"unknown category {category!r} (categories: {', '.join(CATEGORIES)})"
+            )
+        cs = take.curves
+        last = float(cs.x.max()) if cs.keys else 0.0
+        now = _now()
+        row = {
+            "name": name,
+            "category": category,
+            "emotion": emotion,
+            "performer": performer or take.meta.get("performer"),
+            "notes": notes,
+            "fps": cs.fps,
+            "duration": last / cs.fps,
+            "rig": cs.meta.get("rig"),
+            "mapping": cs.meta.get("mapping"),
+            "has_raw": int(keep_raw),
+            "take": _take_bytes(take, keep_raw),
+            "created": now,
+            "modified": now,
+        }
+        with self.engine.begin() as conn:
+            cid = conn.execute(insert(clips).values(**row)).inserted_primary_key[0]
+            for t in dict.fromkeys(tags_ or []):
+                conn.execute(insert(tags).values(clip_id=cid, tag=t))
+        return int(cid)
+
+    def update(self, clip_id: int, **fields: Any) -> None:
+        """Change classification fields (name, category, emotion, performer, notes, tags)."""
+        new_tags = fields.pop("tags", None)
+        allowed = {"name", "category", "emotion", "performer", "notes"}
+        bad = set(fields) - allowed
+        if bad:
+            raise GesticonError(f"cannot change {', '.join(sorted(bad))}")
+        self.get(clip_id)
+        with self.engine.begin() as conn:
+            conn.execute(
+                update(clips).where(clips.c.id == clip_id).values(**fields, modified=_now())
+            )
+            if new_tags is not None:
+                conn.execute(delete(tags).where(tags.c.clip_id == clip_id))
+                for t in dict.fromkeys(new_tags):
+                    conn.execute(insert(tags).values(clip_id=clip_id, tag=t))
+
+    def remove(self, clip_id: int) -> None:
+        self.get(clip_id)
+        with self.engine.begin() as conn:
+            conn.execute(delete(tags).where(tags.c.clip_id == clip_id))
+            conn.execute(delete(clips).where(clips.c.id == clip_id))
+
+    # -- reading
+
+    def _clips(self, where=None) -> list[Clip]:
+        cols = [c for c in clips.c if c.name != "take"]
+        q = select(*cols).order_by(clips.c.id)
+        if where is not None:
+            q = q.where(where)
+        with self.engine.connect() as conn:
+            rows = conn.execute(q).mappings().all()
+            tag_rows = conn.execute(select(tags.c.clip_id, tags.c.tag)).all()
+        by_clip: dict[int, list[str]] = {}
+        for cid, t in tag_rows:
+            by_clip.setdefault(cid, []).append(t)
+        return [
+            Clip(**{**dict(r), "has_raw": bool(r["has_raw"])}, tags=tuple(by_clip.get(r["id"], ())))
+            for r in rows
+        ]
+
+    def list(self) -> list[Clip]:
+        return self._clips()
+
+    def get(self, clip_id: int) -> Clip:
+        found = self._clips(clips.c.id == clip_id)
+        if not found:
+            raise GesticonError(f"no clip with id {clip_id}")
+        return found[0]
+
+    def search(
+        self,
+        text: str | None = None,
+        tag: str | None = None,
+        category: str | None = None,
+        emotion: str | None = None,
+        performer: str | None = None,
+        name: str | None = None,
+    ) -> list[Clip]:
+        """Clips matching every given criterion; ``text`` looks in name, notes, performer, tags."""
+        conds = []
+        if category:
+            conds.append(clips.c.category == category)
+        if emotion:
+            conds.append(clips.c.emotion == emotion)
+        if performer:
+            conds.append(clips.c.performer == performer)
+        if name:
+            conds.append(clips.c.name == name)
+        if tag:
+            conds.append(clips.c.id.in_(select(tags.c.clip_id).where(tags.c.tag == tag)))
+        if text:
+            like = f"%{text}%"
+            conds.append(
+                or_(
+                    clips.c.name.ilike(like),
+                    clips.c.notes.ilike(like),
+                    clips.c.performer.ilike(like),
+                    clips.c.id.in_(select(tags.c.clip_id).where(tags.c.tag.ilike(like))),
+                )
+            )
+        where = None
+        for c in conds:
+            where = c if where is None else (where & c)
+        return self._clips(where)
+
+    def take(self, clip_id: int) -> Take:
+        """The clip's take (curves, and the raw stream when it was kept)."""
+        self.get(clip_id)
+        with self.engine.connect() as conn:
+            data = conn.execute(select(clips.c.take).where(clips.c.id == clip_id)).scalar_one()
+        return _load_take_bytes(data)
+
+    # -- files
+
+    def export_clip(self, clip_id: int, path: str | os.PathLike) -> Path:
+        """Write a clip file (``.fcclip``: zip of ``clip.json`` and the clip's ``.fctake``)."""
+        import zipfile
+
+        clip = self.get(clip_id)
+        path = Path(path)
+        with self.engine.connect() as conn:
+            data = conn.execute(select(clips.c.take).where(clips.c.id == clip_id)).scalar_one()
+        tmp = path.with_name(f".{path.name}.tmp")
+        with zipfile.ZipFile(tmp, "w") as z:
+            z.writestr(
+                "clip.json", json.dumps({"format": "facecast.clip", "version": 1, **clip.to_dict()})
+            )
+            z.writestr("take.fctake", data)
+        os.replace(tmp, path)
+        return path
+
+    def import_clip(self, path: str | os.PathLike) -> int:
+        """Add a clip from a ``.fcclip`` file; returns the new id."""
+        import zipfile
+
+        shown = os.fspath(path)
+        try:
+            with zipfile.ZipFile(path) as z:
+                info = json.loads(z.read("clip.json"))
+                data = z.read("take.fctake")
+        except FileNotFoundError:
+            raise GesticonError("no such clip file", file=shown) from None
+        except (zipfile.BadZipFile, KeyError, ValueError, OSError) as e:
+            raise GesticonError(f"not a facecast clip file: {e}", file=shown) from e
+        if info.get("format") != "facecast.clip" or info.get("version") != 1:
+            raise GesticonError("not a version-1 facecast clip", file=shown, column="format")
+        try:
+            take = _load_take_bytes(data)
+        except TakeError as e:
+            raise GesticonError(f"the clip's take is damaged: {e.message}", file=shown) from e
+        return self.add(
+            take,
+            info["name"],
+            info.get("category", "other"),
+            info.get("emotion"),
+            info.get("tags", []),
+            info.get("performer"),
+            info.get("notes"),
+            keep_raw=bool(info.get("has_raw", True)),
+        )
