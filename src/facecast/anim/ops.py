@@ -84,9 +84,11 @@ def sampled_table(take: Take, fps: float | None = None) -> tuple[list[str], np.n
     """Columns ``frame,time`` then every rig channel, at every frame of the curves."""
     if take.curves is None:
         raise TakeError("the take has no curves: run facecast bake first")
+    from facecast.anim.edit import combined_curves
+
     cs = take.curves
     rate = fps or cs.fps
-    curves = curves_from_set(cs)
+    curves = combined_curves(take)  # capture + active layers
     last = max(float(c.x[-1]) for c in curves.values() if len(c)) / cs.fps
     frames = np.arange(int(np.floor(last * rate + 1e-9)) + 1)
     scene = frames * cs.fps / rate

@@ -13,6 +13,7 @@ from facecast.cli import (
     capture,
     character,
     demo,
+    edit,
     evaluation,
     gesticon,
     mapping,
@@ -49,6 +50,7 @@ retarget.register(app)
 capture.register(app)
 authoring.register(app)
 gesticon.register(app)
+edit.register(app)
 mapping.register(app)
 evaluation.register(app)
 character.register(app)
