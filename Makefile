@@ -8,7 +8,9 @@ BLENDER_VENV := .venv-blender
 BLENDER_PY   := $(BLENDER_VENV)/bin/python
 BLENDER_STAMP := $(BLENDER_VENV)/.installed
 
-.PHONY: demo test lint bench setup clean chromium blender-env
+NODE_STAMP := tools/node/node_modules/.installed
+
+.PHONY: demo test lint bench setup clean chromium blender-env node-tools
 
 setup: $(STAMP)
 
@@ -44,7 +46,14 @@ $(BLENDER_STAMP):
 	$(BLENDER_PY) -m pip install --quiet "bpy==4.5.*"
 	touch $(BLENDER_STAMP)
 
-test: lint chromium blender-env
+# The Khronos glTF validator (npm), for the .glb export tests.
+node-tools: $(NODE_STAMP)
+
+$(NODE_STAMP): tools/node/package.json
+	cd tools/node && npm install --no-audit --no-fund --silent
+	touch $(NODE_STAMP)
+
+test: lint chromium blender-env node-tools
 	$(PY) -m pytest -q
 
 bench: $(STAMP)

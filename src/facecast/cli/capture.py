@@ -181,14 +181,19 @@ def export(
         None, "--fps", help="With --sampled: frame rate (default the take's)."
     ),
 ) -> None:
-    """Export a take as CSV: the raw stream (--raw) or the rig curves sampled (--sampled)."""
+    """Export a take: OUT.glb, OUT.bvh, OUT.json, OUT.csv (Live Link Face take CSV), or a CSV of
+    the raw stream (--raw) or of the rig curves at every frame (--sampled)."""
+    from facecast.export import export_take
     from facecast.export.rawcsv import write_raw_csv
     from facecast.takes import load_take
 
-    if raw == sampled:
-        raise FacecastError("choose --raw (the raw stream) or --sampled (the rig curves)")
+    if raw and sampled:
+        raise FacecastError("choose --raw (the raw stream) or --sampled (the rig curves), not both")
     t = load_take(take)
-    if raw:
+    if not raw and not sampled:
+        path = export_take(t, output)
+        msg = f"{len(t)} frames -> {path}"
+    elif raw:
         path = write_raw_csv(t, output)
         msg = f"{len(t)} frames ({t.frames.schema.id}) -> {path}"
     else:

@@ -54,6 +54,8 @@ def demo(
         f"max error {a['max_error']:.4f} (bound 0.002) -> {a['simplified']}"
     )
     con.print(f"stored in the Gesticon as clip {a['clip']}: {a['gesticon']}")
+    if a["glb"] is not None:
+        con.print(f"exported as glTF (face mesh, morph targets, animation): {a['glb']}")
     _mapping_errors(con)
     from facecast.demo.study import run_study_demo
 

@@ -80,7 +80,15 @@ def author(take: Path, out: Path) -> dict:
     db.unlink(missing_ok=True)
     lib = Gesticon(db)
     clip = lib.add(simple.take, "six emotions (demo)", "emotion", None, ["demo", "six-emotions"])
+    glb = None
+    try:
+        from facecast.export import export_take
+
+        glb = export_take(simple.take, out / "take.glb")
+    except FacecastError:  # the MakeHuman assets are missing: everything else still runs
+        glb = None
     return {
+        "glb": glb,
         "baked": baked,
         "simplified": simple.path,
         "keys_before": simple.keys_before,

@@ -1,0 +1,46 @@
+"""A take as JSON: its metadata, the rig curves (keys, interpolation, handles, layers) and, with
+``raw``, the raw frames — for scripts and web tools."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+from facecast.errors import FacecastError, TakeError
+from facecast.takes import Take
+
+__all__ = ["write_json"]
+
+
+def write_json(take: Take, path: str | os.PathLike, raw: bool = False) -> Path:
+    path = Path(path)
+    if not path.parent.is_dir():
+        raise FacecastError("the output folder does not exist", file=str(path))
+    if take.curves is None and not raw:
+        raise TakeError("the take has no curves yet: run facecast bake first (or export --raw)")
+    data: dict = {"format": "facecast.take-json", "version": 1, "meta": take.meta}
+    if take.curves is not None:
+        cs = take.curves
+        data["curves"] = {
+            "fps": cs.fps,
+            "meta": cs.meta,
+            "channels": {
+                name: {k: v.tolist() for k, v in cs.channel(name).items()} for name in cs.channels
+            },
+        }
+    if raw:
+        f = take.frames
+        data["raw"] = {
+            "schema": f.schema.id,
+            "channels": list(f.channels),
+            "time": f.time.tolist(),
+            "tracked": f.tracked.tolist(),
+            "weights": f.weights.tolist(),
+            "head_rotation": f.head_rotation.tolist(),
+            "eyes": f.eyes.tolist(),
+        }
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(json.dumps(data), encoding="utf-8")
+    os.replace(tmp, path)
+    return path

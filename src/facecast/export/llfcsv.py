@@ -1,0 +1,63 @@
+"""A take as a Live Link Face take CSV (the iPhone app's format, capture-protocols §6), so other
+tools read facecast takes: ``Timecode,BlendshapeCount`` then the 61 values by the app's header
+names (its own column order), one row per raw frame, timecode at 60 fps."""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+from pathlib import Path
+
+import numpy as np
+
+from facecast.channels import conversion_matrix, get_schema
+from facecast.errors import FacecastError
+from facecast.sources.livelinkface import SCHEMA, angles_from_pose
+from facecast.takes import Take
+
+__all__ = ["CSV_ORDER", "write_llf_csv"]
+
+#: The app's column order (JawRight before JawLeft, MouthRight before MouthLeft).
+_SWAP = {
+    "JawLeft": "JawRight",
+    "JawRight": "JawLeft",
+    "MouthLeft": "MouthRight",
+    "MouthRight": "MouthLeft",
+}
+CSV_ORDER = tuple(_SWAP.get(n, n) for n in get_schema(SCHEMA).channels)
+
+
+def _timecode(t: float, start: float) -> str:
+    frames = round((start + t) * 60.0 * 1000.0) / 1000.0  # sub-frame to 3 decimals, as the app
+    whole = int(np.floor(frames))
+    sub = frames - whole
+    ss, ff = divmod(whole, 60)
+    mm, ss = divmod(ss, 60)
+    hh, mm = divmod(mm, 60)
+    return f"{hh:02d}:{mm:02d}:{ss:02d}:{ff:02d}.{round(sub * 1000) % 1000:03d}"
+
+
+def write_llf_csv(take: Take, path: str | os.PathLike) -> Path:
+    """Write the take's raw frames (atomically)."""
+    path = Path(path)
+    if not path.parent.is_dir():
+        raise FacecastError("the output folder does not exist", file=str(path))
+    f = take.frames
+    schema = get_schema(SCHEMA)
+    if f.schema.id == SCHEMA:
+        values = f.weights.astype(np.float64)
+    else:
+        values = np.zeros((len(f), 61))
+        values[:, :52] = (f.weights @ conversion_matrix(f.schema, SCHEMA))[:, :52]
+        values[:, 52:] = angles_from_pose(f.head_rotation, f.eyes)
+    order = [schema.index[n] for n in CSV_ORDER]
+    out = io.StringIO()
+    w = csv.writer(out, lineterminator="\n")
+    w.writerow(["Timecode", "BlendshapeCount", *CSV_ORDER])
+    for i in range(len(f)):
+        w.writerow([_timecode(float(f.time[i]), 0.0), 61, *(f"{v:.10f}" for v in values[i, order])])
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(out.getvalue(), encoding="utf-8")
+    os.replace(tmp, path)
+    return path
