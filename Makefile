@@ -60,6 +60,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/retarget.py
 	$(PY) benchmarks/capture.py
 	$(PY) benchmarks/character.py
+	$(PY) benchmarks/simplify.py
 
 clean:
 	rm -rf $(VENV) $(BLENDER_VENV) build dist src/*.egg-info .pytest_cache .ruff_cache

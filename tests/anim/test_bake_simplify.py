@@ -79,3 +79,13 @@ def test_aligned_groups_share_keys():
     res = simplify_samples(baked.frames, vals, names, 0.001, groups=[names])
     np.testing.assert_array_equal(res.curves[names[0]].x, res.curves[names[1]].x)
     assert res.worst() <= 0.001 + 1e-9
+
+
+def test_simplify_the_real_take_within_the_bound(shared):
+    from facecast.sources import read_frames
+
+    baked = bake(Take.from_frames(read_frames(shared / "data/llf_take_alex_rom_3_excerpt60.csv")))
+    names = list(baked.channels)
+    for eps in (0.0005, 0.002):
+        res = simplify_samples(baked.frames, baked.values, names, eps)
+        assert res.worst() <= eps + 1e-9 and res.keys_after < res.keys_before

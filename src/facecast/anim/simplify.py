@@ -95,6 +95,89 @@ def _keys(samples: np.ndarray, eps: np.ndarray) -> tuple[list[int], list[tuple]]
     return keys, handles
 
 
+def _keys_lockstep(samples: np.ndarray, eps: np.ndarray) -> list[tuple[list[int], list[tuple]]]:
+    """The same greedy search as :func:`_keys`, for many independent channels at once.
+
+    Every channel runs its own search (doubling, then bisection, then the next key); each round
+    fits one candidate segment per channel, all channels in one set of array operations (segments
+    padded to the longest). Returns ``(keys, handles)`` per channel.
+    """
+    k, c = samples.shape
+    ch = np.arange(c)
+    i = np.zeros(c, np.int64)  # current key
+    step = np.full(c, 2, np.int64)
+    lo = np.full(c, 1, np.int64)  # best feasible end so far
+    hi = np.zeros(c, np.int64)  # first infeasible end (bisection), 0 = doubling
+    best_a = samples[0] + (samples[1] - samples[0]) / 3 if k > 1 else samples[0]
+    best_b = samples[0] + 2 * (samples[1] - samples[0]) / 3 if k > 1 else samples[0]
+    keys: list[list[int]] = [[0] for _ in range(c)]
+    handles: list[list[tuple]] = [[] for _ in range(c)]
+    done = np.full(c, k <= 1)
+    lam = 1e-9
+
+    def accept(m: np.ndarray) -> None:
+        nonlocal best_a, best_b
+        for q in np.flatnonzero(m):
+            keys[q].append(int(lo[q]))
+            handles[q].append((float(best_a[q]), float(best_b[q])))
+        prev_len = lo - i
+        i[m] = lo[m]
+        done[m] = i[m] >= k - 1
+        step[m] = np.maximum(2, prev_len[m])  # warm start: the last segment's length
+        hi[m] = 0
+        nxt = np.minimum(i + 1, k - 1)
+        lo[m] = nxt[m]
+        y0, y1 = samples[i, ch], samples[nxt, ch]
+        best_a = np.where(m, y0 + (y1 - y0) / 3, best_a)
+        best_b = np.where(m, y0 + 2 * (y1 - y0) / 3, best_b)
+
+    while not done.all():
+        act = ~done
+        doubling = hi == 0
+        j = np.where(doubling, np.minimum(i + step, k - 1), (lo + hi) // 2)
+        # channels already at the last frame by doubling, or with nothing left to bisect: accept
+        finish = act & ((doubling & (lo >= k - 1)) | (~doubling & (hi - lo <= 1)))
+        if finish.any():
+            accept(finish)
+            continue
+        idx_c = np.flatnonzero(act)
+        length = (j - i)[idx_c]
+        lmax = int(length.max())
+        off = np.arange(lmax + 1)
+        mask = off[None, :] <= length[:, None]
+        rows = np.minimum(i[idx_c, None] + off[None, :], k - 1)
+        s = samples[rows, idx_c[:, None]]
+        u = np.where(mask, off[None, :] / length[:, None], 0.0)
+        b0, b1 = (1 - u) ** 3, 3 * u * (1 - u) ** 2
+        b2, b3 = 3 * u**2 * (1 - u), u**3
+        b0, b1, b2, b3 = (np.where(mask, v, 0.0) for v in (b0, b1, b2, b3))
+        y0 = samples[i[idx_c], idx_c][:, None]
+        y3 = samples[j[idx_c], idx_c][:, None]
+        r = np.where(mask, s - b0 * y0 - b3 * y3, 0.0)
+        a_lin, b_lin = y0[:, 0] + (y3 - y0)[:, 0] / 3, y0[:, 0] + 2 * (y3 - y0)[:, 0] / 3
+        m11 = (b1 * b1).sum(1) + lam
+        m12 = (b1 * b2).sum(1)
+        m22 = (b2 * b2).sum(1) + lam
+        r1 = (b1 * r).sum(1) + lam * a_lin
+        r2 = (b2 * r).sum(1) + lam * b_lin
+        det = m11 * m22 - m12 * m12
+        a = (m22 * r1 - m12 * r2) / det
+        b = (m11 * r2 - m12 * r1) / det
+        fit = b0 * y0 + b1 * a[:, None] + b2 * b[:, None] + b3 * y3
+        err = np.where(mask, np.abs(fit - s), 0.0).max(1)
+        ok = err <= eps[idx_c]
+        jj = j[idx_c]
+        good = idx_c[ok]
+        lo[good] = jj[ok]
+        best_a[good], best_b[good] = a[ok], b[ok]
+        dbl = doubling[idx_c]
+        step[idx_c[ok & dbl]] *= 2
+        bad = idx_c[~ok]
+        hi[bad] = jj[~ok]
+        # a doubling channel that reached the end feasibly is finished next round (lo == k - 1)
+    return [(keys[q], handles[q]) for q in range(c)]
+
+
 def _curve(frames: np.ndarray, values: np.ndarray, keys: list[int], handles: list[tuple]) -> Curve:
     x = frames[keys].astype(np.float64)
     y = values[keys].astype(np.float64)
@@ -151,7 +234,14 @@ def simplify_samples(
     seen = {c for g in grouped for c in g}
     grouped += [[c] for c in channels if c not in seen]
     curves: dict[str, Curve] = {}
+    singles = [g[0] for g in grouped if len(g) == 1]
+    if singles:
+        cols = [index[c] for c in singles]
+        for c, (keys, hs) in zip(singles, _keys_lockstep(values[:, cols], eps[cols]), strict=True):
+            curves[c] = _curve(frames, values[:, index[c]], keys, hs)
     for g in grouped:
+        if len(g) == 1:
+            continue
         cols = [index[c] for c in g]
         keys, handles = _keys(values[:, cols], eps[cols])
         for j, c in enumerate(g):

@@ -1,0 +1,125 @@
+"""Simplify benchmark: facecast against Blender's own decimate and Ramer–Douglas–Peucker.
+
+For each take and requested error, Blender's ``graph.decimate`` (ERROR mode) runs on the baked
+channels through the bpy wheel (``.venv-blender``, ``tests/blender/blender_decimate.py``); its
+result is evaluated at every frame to get Blender's *measured* max error per channel, and facecast
+and RDP then run at exactly that error, so key counts compare at equal error. The speed target is
+timed on 10 minutes at 60 fps of 45 channels.
+
+Targets (issue 5): ≤ 0.7× Blender's key count; 10 min × 60 fps × 45 channels in ≤ 2 s.
+Usage: ``python benchmarks/simplify.py [--write-readme]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from facecast.anim.bake import bake
+from facecast.anim.simplify import rdp, simplify_samples
+from facecast.demo.performance import six_emotions
+from facecast.sources import read_frames
+from facecast.takes import Take
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from common import ROOT, write_readme_block
+
+BLENDER = ROOT / ".venv-blender" / "bin" / "python"
+SHARED_TAKE = ROOT.parent / "shared" / "data" / "llf_take_alex_rom_3_excerpt60.csv"
+
+
+def moving(baked, n=29):
+    vals = baked.values[:, :n].astype(np.float64)
+    live = [i for i in range(n) if np.ptp(vals[:, i]) > 0]
+    return baked.frames, vals[:, live], [baked.channels[i] for i in live]
+
+
+def compare(name, frames, vals, names, error):
+    row = {"take": name, "frames": len(frames), "channels": len(names), "error": error}
+    if BLENDER.exists():
+        payload = json.dumps({"frames": frames.tolist(), "values": vals.T.tolist(), "error": error})
+        out = subprocess.run(
+            [str(BLENDER), str(ROOT / "tests/blender/blender_decimate.py")],
+            input=payload, capture_output=True, text=True, timeout=600,
+        )  # fmt: skip
+        ref = json.loads(out.stdout.strip().splitlines()[-1])
+        eps = {n: e for n, e in zip(names, ref["max_error"], strict=True)}
+        row.update(blender_keys=sum(ref["keys"]), blender_s=ref["seconds"])
+    else:
+        eps = dict.fromkeys(names, error)
+    t = time.perf_counter()
+    res = simplify_samples(frames, vals, names, eps)
+    row.update(facecast_keys=res.keys_after, facecast_s=time.perf_counter() - t)
+    row["facecast_max_error_ok"] = all(res.max_error[n] <= eps[n] + 1e-9 for n in names)
+    x = frames.astype(np.float64)
+    t = time.perf_counter()
+    row["rdp_keys"] = sum(len(rdp(x, vals[:, i], eps[n])) for i, n in enumerate(names))
+    row["rdp_s"] = time.perf_counter() - t
+    row["max_eps"] = max(eps.values())
+    return row
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--write-readme", action="store_true")
+    ap.add_argument("--long-minutes", type=float, default=10.0)
+    args = ap.parse_args()
+    rows = []
+    batch, _ = six_emotions(noise=0.002, rng=np.random.default_rng(0))
+    demo = moving(bake(Take.from_frames(batch), fps=30))
+    for e in (0.001, 0.003, 0.01):
+        rows.append(compare("demo performance (noisy), 30 fps", *demo, e))
+    if SHARED_TAKE.exists():
+        real = moving(bake(Take.from_frames(read_frames(SHARED_TAKE)), fps=30))
+        for e in (0.001, 0.003):
+            rows.append(compare("real Live Link Face take (shared excerpt), 30 fps", *real, e))
+    # speed: 10 minutes at 60 fps, 45 channels
+    n = int(args.long_minutes * 60 * 60)
+    b = bake(Take.from_frames(batch), fps=60)
+    cols = np.resize(
+        np.arange(b.values.shape[1]), 45
+    )  # 45 channels: the 39 rig channels and 6 again
+    tile = np.tile(b.values[:, cols], (int(np.ceil(n / len(b.frames))) + 1, 1))[:n]
+    tile += np.random.default_rng(1).normal(0, 0.0005, tile.shape).astype(np.float32)
+    t = time.perf_counter()
+    res = simplify_samples(np.arange(n), tile, [f"c{i}" for i in range(45)], 0.002)
+    long_s = time.perf_counter() - t
+    lines = [
+        "| take | error bound | facecast keys | Blender decimate keys | RDP keys "
+        "| facecast / Blender | time facecast / Blender |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        ratio = f"{r['facecast_keys'] / r['blender_keys']:.2f}×" if "blender_keys" in r else "—"
+        times = (
+            f"{r['facecast_s']:.2f} s / {r['blender_s']:.2f} s"
+            if "blender_s" in r
+            else f"{r['facecast_s']:.2f} s"
+        )
+        lines.append(
+            f"| {r['take']} ({r['frames']} frames, {r['channels']} moving channels) "
+            f"| Blender's measured max ≤ {r['max_eps']:.4f} (asked {r['error']:g}) "
+            f"| {r['facecast_keys']} | "
+            f"{r.get('blender_keys', '—')} | {r['rdp_keys']} | {ratio} | {times} |"
+        )
+    lines += [
+        "",
+        f"Speed: {n:,} frames × 45 channels ({n / 3600:g} min at 60 fps) at error 0.002: "
+        f"{long_s:.1f} s, {res.keys_after:,} keys kept of {res.keys_before:,}, "
+        f"measured max error {res.worst():.4f} "
+        "(target ≤ 2 s).",
+    ]
+    assert all(r["facecast_max_error_ok"] for r in rows)
+    print("\n".join(lines))
+    if args.write_readme:
+        write_readme_block("simplify", lines)
+
+
+if __name__ == "__main__":
+    main()
