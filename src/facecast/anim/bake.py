@@ -120,11 +120,12 @@ def bake(
         raise TakeError(f"the frame rate must be positive, not {fps}")
     if not len(take):
         raise TakeError("the take has no frames")
-    rig_frames = Retargeter(mapping, rig).process(take.frames)
+    retargeter = Retargeter(mapping, rig)
+    rig_frames = retargeter.process(take.frames)
     t = rig_frames.time
     k = np.arange(int(np.floor(t[-1] * fps + 1e-9)) + 1)
     gap = 2.5 / fps if max_gap is None else max_gap
     values = resample(t, rig_frames.values, k / fps, gap)
     if filter is not None:
         values = one_euro(values, fps, filter)
-    return Baked(float(fps), k, values, rig_frames.rig, Retargeter(mapping, rig).mapping.id)
+    return Baked(float(fps), k, values, rig_frames.rig, retargeter.mapping.id)

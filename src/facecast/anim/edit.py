@@ -26,6 +26,7 @@ from facecast.anim.insert import insert_curves
 from facecast.anim.store import curves_from_set, sample, set_from_curves
 from facecast.errors import TakeError
 from facecast.takes import Take, load_take
+from facecast.takes.curveset import CurveSet
 
 __all__ = [
     "REGIONS",
@@ -72,12 +73,9 @@ def layers(take: Take) -> list[dict]:
     return [dict(lay) for lay in take.curves.meta.get("layers", [])] if take.curves else []
 
 
-def _with_layers(take: Take, new_layers: list[dict], capture=None) -> Take:
-    cs = take.curves if capture is None else capture
-    meta = {**cs.meta, "layers": new_layers}
-    from facecast.takes.curveset import CurveSet
-
-    return take.with_curves(CurveSet(**{**cs.__dict__, "meta": meta}))
+def _with_layers(take: Take, new_layers: list[dict]) -> Take:
+    cs = take.curves
+    return take.with_curves(CurveSet(**{**cs.__dict__, "meta": {**cs.meta, "layers": new_layers}}))
 
 
 def _layer_curve(keys: list[list[float]]) -> Curve:
@@ -255,8 +253,6 @@ def punch_in(
     )
     merged = insert_curves(capture_only, clip, start, blend, names)
     meta = {**take.curves.meta, "punch_in": {"start": start, "end": end, "region": region}}
-    from facecast.takes.curveset import CurveSet
-
     cs = merged.curves
     return take.with_curves(CurveSet(**{**cs.__dict__, "meta": meta}))
 
