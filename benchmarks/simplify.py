@@ -82,11 +82,11 @@ def main() -> None:
     # speed: 10 minutes at 60 fps, 45 channels
     n = int(args.long_minutes * 60 * 60)
     b = bake(Take.from_frames(batch), fps=60)
-    cols = np.resize(
-        np.arange(b.values.shape[1]), 45
-    )  # 45 channels: the 39 rig channels and 6 again
+    # 45 channels in rig units: the 29 control axes and mouth_retraction, then 15 of them again
+    # (bone channels are in degrees or quaternions and need bounds of their own)
+    cols = np.resize(np.arange(30), 45)
     tile = np.tile(b.values[:, cols], (int(np.ceil(n / len(b.frames))) + 1, 1))[:n]
-    tile += np.random.default_rng(1).normal(0, 0.0005, tile.shape).astype(np.float32)
+    tile = tile.astype(np.float64) + np.random.default_rng(1).normal(0, 0.0005, tile.shape)
     t = time.perf_counter()
     res = simplify_samples(np.arange(n), tile, [f"c{i}" for i in range(45)], 0.002)
     long_s = time.perf_counter() - t

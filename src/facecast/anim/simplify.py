@@ -95,6 +95,37 @@ def _keys(samples: np.ndarray, eps: np.ndarray) -> tuple[list[int], list[tuple]]
     return keys, handles
 
 
+def _fit_many(
+    samples: np.ndarray, start: np.ndarray, stop: np.ndarray, col: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`fit_segment` for many (start, stop, channel) segments at once (padded arrays)."""
+    k = len(samples)
+    length = stop - start
+    off = np.arange(int(length.max()) + 1)
+    mask = off[None, :] <= length[:, None]
+    s = samples[np.minimum(start[:, None] + off[None, :], k - 1), col[:, None]]
+    # u = 0 past a segment's end: there b1 = b2 = b3 = 0, so the sums need no mask
+    u = np.where(mask, off[None, :] / length[:, None], 0.0)
+    v = 1.0 - u
+    uu, vv = u * u, v * v
+    b0, b1, b2, b3 = vv * v, 3.0 * u * vv, 3.0 * uu * v, uu * u
+    y0 = samples[start, col][:, None]
+    y3 = samples[stop, col][:, None]
+    r = s - b0 * y0 - b3 * y3
+    lam = 1e-9
+    a_lin, b_lin = y0[:, 0] + (y3 - y0)[:, 0] / 3, y0[:, 0] + 2 * (y3 - y0)[:, 0] / 3
+    m11 = np.einsum("ij,ij->i", b1, b1) + lam
+    m12 = np.einsum("ij,ij->i", b1, b2)
+    m22 = np.einsum("ij,ij->i", b2, b2) + lam
+    r1 = np.einsum("ij,ij->i", b1, r) + lam * a_lin
+    r2 = np.einsum("ij,ij->i", b2, r) + lam * b_lin
+    det = m11 * m22 - m12 * m12
+    a = (m22 * r1 - m12 * r2) / det
+    b = (m11 * r2 - m12 * r1) / det
+    dev = np.abs(b1 * a[:, None] + b2 * b[:, None] - r)
+    return a, b, np.where(mask, dev, 0.0).max(1)
+
+
 def _keys_lockstep(samples: np.ndarray, eps: np.ndarray) -> list[tuple[list[int], list[tuple]]]:
     """The same greedy search as :func:`_keys`, for many independent channels at once.
 
@@ -113,7 +144,6 @@ def _keys_lockstep(samples: np.ndarray, eps: np.ndarray) -> list[tuple[list[int]
     keys: list[list[int]] = [[0] for _ in range(c)]
     handles: list[list[tuple]] = [[] for _ in range(c)]
     done = np.full(c, k <= 1)
-    lam = 1e-9
 
     def accept(m: np.ndarray) -> None:
         nonlocal best_a, best_b
@@ -142,29 +172,15 @@ def _keys_lockstep(samples: np.ndarray, eps: np.ndarray) -> list[tuple[list[int]
             continue
         idx_c = np.flatnonzero(act)
         length = (j - i)[idx_c]
-        lmax = int(length.max())
-        off = np.arange(lmax + 1)
-        mask = off[None, :] <= length[:, None]
-        rows = np.minimum(i[idx_c, None] + off[None, :], k - 1)
-        s = samples[rows, idx_c[:, None]]
-        u = np.where(mask, off[None, :] / length[:, None], 0.0)
-        b0, b1 = (1 - u) ** 3, 3 * u * (1 - u) ** 2
-        b2, b3 = 3 * u**2 * (1 - u), u**3
-        b0, b1, b2, b3 = (np.where(mask, v, 0.0) for v in (b0, b1, b2, b3))
-        y0 = samples[i[idx_c], idx_c][:, None]
-        y3 = samples[j[idx_c], idx_c][:, None]
-        r = np.where(mask, s - b0 * y0 - b3 * y3, 0.0)
-        a_lin, b_lin = y0[:, 0] + (y3 - y0)[:, 0] / 3, y0[:, 0] + 2 * (y3 - y0)[:, 0] / 3
-        m11 = (b1 * b1).sum(1) + lam
-        m12 = (b1 * b2).sum(1)
-        m22 = (b2 * b2).sum(1) + lam
-        r1 = (b1 * r).sum(1) + lam * a_lin
-        r2 = (b2 * r).sum(1) + lam * b_lin
-        det = m11 * m22 - m12 * m12
-        a = (m22 * r1 - m12 * r2) / det
-        b = (m11 * r2 - m12 * r1) / det
-        fit = b0 * y0 + b1 * a[:, None] + b2 * b[:, None] + b3 * y3
-        err = np.where(mask, np.abs(fit - s), 0.0).max(1)
+        a = np.empty(len(idx_c))
+        b = np.empty(len(idx_c))
+        err = np.empty(len(idx_c))
+        # fit channels in buckets of similar segment length, so a few long segments do not pad
+        # every short one
+        bucket = np.minimum(np.log2(np.maximum(length, 1)).astype(int) // 2, 8)
+        for bkt in np.unique(bucket):
+            sel = np.flatnonzero(bucket == bkt)
+            a[sel], b[sel], err[sel] = _fit_many(samples, i[idx_c[sel]], j[idx_c[sel]], idx_c[sel])
         ok = err <= eps[idx_c]
         jj = j[idx_c]
         good = idx_c[ok]
