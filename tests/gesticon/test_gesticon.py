@@ -160,3 +160,22 @@ def test_gesticon_cli(tmp_path):
     assert run("remove", "2").returncode == 0
     assert len(json.loads(run("list", "--json").stdout)) == 1
     assert Path(db).exists()
+
+
+def test_default_location_env_config_xdg(tmp_path, monkeypatch):
+    from facecast.gesticon.library import default_db_path
+
+    monkeypatch.delenv("FACECAST_GESTICON", raising=False)
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "cfg"))
+    monkeypatch.setenv("XDG_DATA_HOME", str(tmp_path / "data"))
+    assert default_db_path() == tmp_path / "data" / "facecast" / "gesticon.sqlite"
+    cfg = tmp_path / "cfg" / "facecast" / "config.toml"
+    cfg.parent.mkdir(parents=True)
+    cfg.write_text(f'[gesticon]\ndb = "{tmp_path / "lib.sqlite"}"\n')
+    assert default_db_path() == tmp_path / "lib.sqlite"
+    monkeypatch.setenv("FACECAST_GESTICON", str(tmp_path / "env.sqlite"))
+    assert default_db_path() == tmp_path / "env.sqlite"
+    monkeypatch.delenv("FACECAST_GESTICON")
+    cfg.write_text("[gesticon\n")
+    with pytest.raises(GesticonError, match="bad configuration"):
+        default_db_path()

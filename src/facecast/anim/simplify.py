@@ -164,12 +164,16 @@ def _keys_lockstep(samples: np.ndarray, eps: np.ndarray) -> list[tuple[list[int]
     while not done.all():
         act = ~done
         doubling = hi == 0
-        j = np.where(doubling, np.minimum(i + step, k - 1), (lo + hi) // 2)
-        # channels already at the last frame by doubling, or with nothing left to bisect: accept
+        # channels at the last frame by doubling, or with nothing left to bisect: take the key,
+        # and search on from it in this same round
         finish = act & ((doubling & (lo >= k - 1)) | (~doubling & (hi - lo <= 1)))
         if finish.any():
             accept(finish)
-            continue
+            act = ~done
+            if not act.any():
+                break
+            doubling = hi == 0
+        j = np.where(doubling, np.minimum(i + step, k - 1), (lo + hi) // 2)
         idx_c = np.flatnonzero(act)
         length = (j - i)[idx_c]
         a = np.empty(len(idx_c))

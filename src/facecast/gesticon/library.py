@@ -54,11 +54,28 @@ class GesticonError(FacecastError):
     """A clip library problem (missing database, unknown clip, bad clip file)."""
 
 
+def config_path() -> Path:
+    """facecast's configuration file: ``$XDG_CONFIG_HOME/facecast/config.toml``."""
+    base = os.environ.get("XDG_CONFIG_HOME") or str(Path.home() / ".config")
+    return Path(base) / "facecast" / "config.toml"
+
+
 def default_db_path() -> Path:
-    """``$FACECAST_GESTICON``, else ``$XDG_DATA_HOME/facecast/gesticon.sqlite``."""
+    """``$FACECAST_GESTICON``, else ``[gesticon] db`` in the configuration file, else
+    ``$XDG_DATA_HOME/facecast/gesticon.sqlite``."""
     env = os.environ.get("FACECAST_GESTICON")
     if env:
         return Path(env)
+    cfg = config_path()
+    if cfg.is_file():
+        import tomllib
+
+        try:
+            db = tomllib.loads(cfg.read_text("utf-8")).get("gesticon", {}).get("db")
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+            raise GesticonError(f"bad configuration: {e}", file=str(cfg)) from e
+        if db:
+            return Path(db).expanduser()
     base = os.environ.get("XDG_DATA_HOME") or str(Path.home() / ".local" / "share")
     return Path(base) / "facecast" / "gesticon.sqlite"
 
