@@ -28,7 +28,15 @@ def test_version_and_help():
         assert command in r.stdout
 
 
-@pytest.mark.parametrize("command", [["retarget"], ["mapping", "show"], ["demo"]])
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["retarget"], ["mapping", "show"], ["mapping", "evaluate"], ["mapping", "solve"],
+        ["mapping", "heatmap"], ["demo"], ["listen"], ["record"], ["send"], ["export"], ["bake"],
+        ["simplify"], ["edit", "punch-in"], ["edit", "undo"], ["gesticon", "add"],
+        ["gesticon", "search"], ["eval", "report"], ["eval", "survey"], ["assets", "info"],
+    ],
+)  # fmt: skip
 def test_every_command_has_help(command):
     r = run(*command, "--help")
     assert r.returncode == 0 and "Usage" in r.stdout and len(r.stdout.splitlines()) > 4
