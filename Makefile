@@ -27,8 +27,8 @@ demo: $(STAMP)
 	$(VENV)/bin/facecast demo
 
 lint: $(STAMP)
-	$(VENV)/bin/ruff check src tests benchmarks tools
-	$(VENV)/bin/ruff format --check src tests benchmarks tools
+	$(VENV)/bin/ruff check src tests benchmarks tools blender
+	$(VENV)/bin/ruff format --check src tests benchmarks tools blender
 
 # Debian's Chromium for the browser tests (Playwright drives it; it never downloads a browser).
 chromium:
