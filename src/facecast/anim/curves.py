@@ -27,7 +27,6 @@ import numpy as np
 __all__ = ["BEZIER", "CONSTANT", "LINEAR", "Curve", "auto_clamped_handles", "evaluate_many"]
 
 CONSTANT, LINEAR, BEZIER = 0, 1, 2
-INTERPOLATIONS = {"CONSTANT": CONSTANT, "LINEAR": LINEAR, "BEZIER": BEZIER}
 _HANDLE_FACTOR = 2.5614
 
 

@@ -160,11 +160,6 @@ _POSE = struct.Struct("<7f")
 _EYES = struct.Struct("<4f")
 
 
-def _finite(values: Sequence[float], what: str) -> None:
-    if not all(math.isfinite(v) for v in values):
-        raise DecodeError(f"non-finite value in {what}")
-
-
 def _names(r: _Reader, what: str) -> tuple[str, ...]:
     (n,) = r.unpack(_U16, f"{what} count")
     if n > MAX_NAMES:
