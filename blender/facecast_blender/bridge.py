@@ -14,7 +14,9 @@ from __future__ import annotations
 import bpy
 import numpy as np
 
-INTERPOLATION = {0: "CONSTANT", 1: "LINEAR", 2: "BEZIER"}
+#: Blender's interpolation names, indexed by facecast's codes (``facecast.anim.curves``:
+#: CONSTANT 0, LINEAR 1, BEZIER 2). The core is not importable here, so the order is restated.
+INTERPOLATION = ("CONSTANT", "LINEAR", "BEZIER")
 
 
 def _channelbag_fcurves(id_data, action):
@@ -62,10 +64,8 @@ def write_curve(fcurves, data_path: str, index: int, keys: dict) -> object:
     kp.foreach_set("handle_right", np.asarray(keys["right"], np.float32).ravel())
     interp_enum = bpy.types.Keyframe.bl_rna.properties["interpolation"].enum_items
     htype_enum = bpy.types.Keyframe.bl_rna.properties["handle_left_type"].enum_items
-    kp.foreach_set(
-        "interpolation",
-        np.array([interp_enum[INTERPOLATION[int(i)]].value for i in keys["interp"]], np.int32),
-    )
+    codes = np.array([interp_enum[name].value for name in INTERPOLATION], np.int32)
+    kp.foreach_set("interpolation", codes[np.asarray(keys["interp"], np.intp)])
     auto = np.asarray(keys["auto"], bool)
     htype = np.where(auto, htype_enum["AUTO_CLAMPED"].value, htype_enum["FREE"].value).astype(
         np.int32
