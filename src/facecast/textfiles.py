@@ -1,15 +1,18 @@
-"""Reading user files as text or JSON, with one-line errors that name the file."""
+"""Reading user files as text or JSON, and writing files atomically, with one-line errors that
+name the file."""
 
 from __future__ import annotations
 
 import json
 import os
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 from facecast.errors import FacecastError, InputFileError
 
-__all__ = ["check_format", "read_json", "read_text"]
+__all__ = ["check_format", "read_json", "read_text", "replacing", "write_atomic"]
 
 
 def read_text(
@@ -65,3 +68,39 @@ def check_format(
             f"unsupported {what} version {data.get('version')!r}", file=path, column="version"
         )
     return data
+
+
+@contextmanager
+def replacing(
+    path: str | os.PathLike, error: type[FacecastError] = FacecastError
+) -> Iterator[Path]:
+    """A temporary path beside ``path`` to write to; renamed onto ``path`` when the block ends.
+
+    If the block raises, the temporary file is removed and ``path`` is left untouched, so a
+    reader never sees a half-written file.
+
+    Raises
+    ------
+    FacecastError
+        Of class ``error``: the output folder does not exist, or writing or renaming failed.
+    """
+    path = Path(path)
+    if not path.parent.is_dir():
+        raise error("the output folder does not exist", file=str(path))
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except OSError as e:
+        raise error(f"cannot write: {e.strerror or e}", file=str(path)) from e
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def write_atomic(
+    path: str | os.PathLike, data: str | bytes, error: type[FacecastError] = FacecastError
+) -> Path:
+    """Write ``data`` (text is UTF-8 encoded) to ``path`` through :func:`replacing`."""
+    with replacing(path, error) as tmp:
+        tmp.write_bytes(data.encode("utf-8") if isinstance(data, str) else data)
+    return Path(path)

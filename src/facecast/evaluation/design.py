@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from facecast.errors import DataFileError
-from facecast.textfiles import check_format, read_json
+from facecast.textfiles import check_format, read_json, write_atomic
 
 __all__ = [
     "EKMAN",
@@ -129,11 +129,7 @@ class StudyDesign:
 
     def save(self, path: str | os.PathLike) -> Path:
         """Write the design file atomically."""
-        path = Path(path)
-        tmp = path.with_name(f".{path.name}.tmp")
-        tmp.write_text(json.dumps(self.to_dict(), indent=1) + "\n", encoding="utf-8")
-        os.replace(tmp, path)
-        return path
+        return write_atomic(path, json.dumps(self.to_dict(), indent=1) + "\n", DataFileError)
 
 
 def _fail(path: str, where: str, message: str) -> DataFileError:

@@ -22,7 +22,7 @@ import numpy as np
 from facecast.errors import DataFileError, InputFileError
 from facecast.evaluation.design import StudyDesign
 from facecast.evaluation.responses import MISSING, Responses
-from facecast.textfiles import read_text
+from facecast.textfiles import read_text, write_atomic
 
 __all__ = [
     "FIXED_COLUMNS",
@@ -136,13 +136,7 @@ def survey_tsv(design: StudyDesign, language: str = "en") -> str:
 
 def write_survey(design: StudyDesign, path: str | os.PathLike) -> Path:
     """Write the survey structure file (UTF-8 with BOM, as LimeSurvey's TSV import expects)."""
-    path = Path(path)
-    if not path.parent.is_dir():
-        raise DataFileError("the output folder does not exist", file=str(path))
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_bytes(b"\xef\xbb\xbf" + survey_tsv(design).encode("utf-8"))
-    os.replace(tmp, path)
-    return path
+    return write_atomic(path, "\ufeff" + survey_tsv(design), DataFileError)
 
 
 def _columns(design: StudyDesign) -> tuple[dict[str, tuple[int, int]], dict[str, int]]:
@@ -314,10 +308,4 @@ def write_limesurvey_export(
             w = responses.words[r, si]
             row.append("" if w == MISSING else design.emotions[w].code)
         writer.writerow(row)
-    path = Path(path)
-    if not path.parent.is_dir():
-        raise DataFileError("the output folder does not exist", file=str(path))
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_bytes(b"\xef\xbb\xbf" + (out.getvalue() + "\r\n").encode("utf-8"))
-    os.replace(tmp, path)
-    return path
+    return write_atomic(path, "\ufeff" + out.getvalue() + "\r\n", DataFileError)

@@ -18,7 +18,7 @@ import numpy as np
 
 from facecast.errors import DataFileError
 from facecast.evaluation.design import StudyDesign, parse_design
-from facecast.textfiles import read_json
+from facecast.textfiles import read_json, write_atomic
 
 __all__ = ["MISSING", "Responses", "load_study"]
 
@@ -111,13 +111,7 @@ class Responses:
 
     def save(self, path: str | os.PathLike) -> Path:
         """Write ``study.json`` atomically."""
-        path = Path(path)
-        if not path.parent.is_dir():
-            raise DataFileError("the output folder does not exist", file=str(path))
-        tmp = path.with_name(f".{path.name}.tmp")
-        tmp.write_text(json.dumps(self.to_dict()) + "\n", encoding="utf-8")
-        os.replace(tmp, path)
-        return path
+        return write_atomic(path, json.dumps(self.to_dict()) + "\n", DataFileError)
 
 
 def load_study(path: str | os.PathLike) -> Responses:

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from facecast.errors import InputFileError
-from facecast.textfiles import read_text
+from facecast.textfiles import read_text, write_atomic
 
 __all__ = ["read_table_csv", "write_table_csv"]
 
@@ -89,6 +89,4 @@ def write_table_csv(
     w.writerow(["", *levels])
     for label, values in zip(rows, table, strict=True):
         w.writerow([label, *(f"{v:.6g}" for v in values)])
-    path = Path(path)
-    path.write_text(out.getvalue(), encoding="utf-8")
-    return path
+    return write_atomic(path, out.getvalue())

@@ -12,6 +12,7 @@ import numpy as np
 
 from facecast.errors import FacecastError, TakeError
 from facecast.takes import Take
+from facecast.textfiles import write_atomic
 
 __all__ = ["write_bvh"]
 
@@ -83,7 +84,4 @@ def write_bvh(take: Take, path: str | os.PathLike, fps: float | None = None) -> 
     lines += ["}", "MOTION", f"Frames: {len(table)}", f"Frame Time: {1.0 / rate:.6f}"]
     motion = np.concatenate([head, jaw, *eyes], axis=1)
     lines += [" ".join(f"{v:.4f}" for v in row) for row in motion]
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    os.replace(tmp, path)
-    return path
+    return write_atomic(path, "\n".join(lines) + "\n")

@@ -23,6 +23,7 @@ from facecast.errors import FacecastError, TakeError
 from facecast.rig import load_rig
 from facecast.rig.drivers import DriverMatrix
 from facecast.takes import Take
+from facecast.textfiles import write_atomic
 
 __all__ = ["write_glb"]
 
@@ -191,7 +192,4 @@ def write_glb(
     total = 12 + 8 + len(js) + 8 + len(bin_)
     out = struct.pack("<III", 0x46546C67, 2, total) + struct.pack("<II", len(js), 0x4E4F534A) + js
     out += struct.pack("<II", len(bin_), 0x004E4942) + bin_
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_bytes(out)
-    os.replace(tmp, path)
-    return path
+    return write_atomic(path, out)

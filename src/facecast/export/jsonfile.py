@@ -9,6 +9,7 @@ from pathlib import Path
 
 from facecast.errors import FacecastError, TakeError
 from facecast.takes import Take
+from facecast.textfiles import write_atomic
 
 __all__ = ["write_json"]
 
@@ -40,7 +41,4 @@ def write_json(take: Take, path: str | os.PathLike, raw: bool = False) -> Path:
             "head_rotation": f.head_rotation.tolist(),
             "eyes": f.eyes.tolist(),
         }
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(json.dumps(data), encoding="utf-8")
-    os.replace(tmp, path)
-    return path
+    return write_atomic(path, json.dumps(data))

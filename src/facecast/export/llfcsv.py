@@ -15,6 +15,7 @@ from facecast.channels import conversion_matrix, get_schema
 from facecast.errors import FacecastError
 from facecast.sources.livelinkface import SCHEMA, angles_from_pose
 from facecast.takes import Take
+from facecast.textfiles import write_atomic
 
 __all__ = ["CSV_ORDER", "write_llf_csv"]
 
@@ -57,7 +58,4 @@ def write_llf_csv(take: Take, path: str | os.PathLike) -> Path:
     w.writerow(["Timecode", "BlendshapeCount", *CSV_ORDER])
     for i in range(len(f)):
         w.writerow([_timecode(float(f.time[i]), 0.0), 61, *(f"{v:.10f}" for v in values[i, order])])
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(out.getvalue(), encoding="utf-8")
-    os.replace(tmp, path)
-    return path
+    return write_atomic(path, out.getvalue())

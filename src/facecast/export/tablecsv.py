@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from facecast.errors import FacecastError
+from facecast.textfiles import replacing
 
 __all__ = ["write_csv_table"]
 
@@ -33,17 +33,6 @@ def write_csv_table(
     FacecastError
         The folder does not exist or cannot be written; the destination is left untouched.
     """
-    path = Path(path)
-    if not path.parent.is_dir():
-        raise FacecastError("the output folder does not exist", file=str(path))
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        with open(tmp, "w", encoding="utf-8", newline="\n") as fh:
-            np.savetxt(
-                fh, table, delimiter=",", fmt=list(fmt), header=",".join(columns), comments=""
-            )
-        os.replace(tmp, path)
-    except OSError as e:
-        tmp.unlink(missing_ok=True)
-        raise FacecastError(f"cannot write: {e.strerror or e}", file=str(path)) from e
-    return path
+    with replacing(path) as tmp, open(tmp, "w", encoding="utf-8", newline="\n") as fh:
+        np.savetxt(fh, table, delimiter=",", fmt=list(fmt), header=",".join(columns), comments="")
+    return Path(path)

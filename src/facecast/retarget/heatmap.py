@@ -10,6 +10,7 @@ import numpy as np
 from facecast.character.model import FaceModel
 from facecast.errors import FacecastError
 from facecast.retarget.error import mapping_error, standard_poses
+from facecast.textfiles import replacing
 
 __all__ = ["write_heatmap"]
 
@@ -56,8 +57,9 @@ def write_heatmap(
         f"{report.mapping} on {report.rig}, pose {pose}: "
         f"mean {d.mean():.2f} mm, max {d.max():.1f} mm"
     )
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=100)
-    plt.close(fig)
-    os.replace(tmp, path)
+    try:
+        with replacing(path) as tmp:
+            fig.savefig(tmp, dpi=100, format="png")
+    finally:
+        plt.close(fig)
     return path, {"mean_mm": float(d.mean()), "max_mm": float(d.max())}

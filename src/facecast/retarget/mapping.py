@@ -14,12 +14,11 @@ import math
 import os
 from dataclasses import dataclass, field
 from importlib import resources
-from pathlib import Path
 from typing import Any
 
 from facecast.channels import get_schema, schema_ids
 from facecast.errors import MappingError
-from facecast.textfiles import check_format, read_json
+from facecast.textfiles import check_format, read_json, write_atomic
 
 __all__ = ["DEFAULT_STEPS", "Entry", "Mapping", "load_mapping", "mapping_ids"]
 
@@ -81,10 +80,7 @@ class Mapping:
 
     def save(self, path: str | os.PathLike) -> None:
         """Write the mapping file atomically (a temporary file renamed into place)."""
-        path = Path(path)
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text(json.dumps(self.to_dict(), indent=1) + "\n", encoding="utf-8")
-        os.replace(tmp, path)
+        write_atomic(path, json.dumps(self.to_dict(), indent=1) + "\n", MappingError)
 
     def rows(self) -> dict[str, list[Entry]]:
         """Entries grouped by source channel, in file order."""

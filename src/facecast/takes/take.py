@@ -23,6 +23,7 @@ from facecast.channels import get_schema
 from facecast.errors import FacecastError, TakeError
 from facecast.frames import FrameBatch
 from facecast.takes.curveset import CURVE_ARRAYS, CurveSet
+from facecast.textfiles import replacing
 
 __all__ = ["FORMAT", "Take", "load_take"]
 
@@ -82,8 +83,6 @@ class Take:
     def save(self, path: str | os.PathLike) -> Path:
         """Write the ``.fctake`` file atomically (a temporary file renamed into place)."""
         path = Path(path)
-        if not path.parent.is_dir():
-            raise TakeError("the output folder does not exist", file=str(path))
         f = self.frames
         arrays = {name: getattr(f, name) for name in _RAW}
         arrays["source_time"] = self.source_time
@@ -107,19 +106,16 @@ class Take:
                 "arrays": {k: f"curves/{k}.npy" for k in CURVE_ARRAYS},
             }
             arrays.update({f"curves/{k}": v for k, v in c.arrays().items()})
-        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-        try:
-            with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=1) as z:
-                z.writestr("take.json", json.dumps(header, indent=1, default=str))
-                for name, arr in arrays.items():
-                    buf = io.BytesIO()
-                    np.save(buf, np.ascontiguousarray(arr), allow_pickle=False)
-                    member = f"{name}.npy" if name.startswith("curves/") else f"raw/{name}.npy"
-                    z.writestr(member, buf.getvalue())
-            os.replace(tmp, path)
-        except OSError as e:
-            tmp.unlink(missing_ok=True)
-            raise TakeError(f"cannot write: {e.strerror or e}", file=str(path)) from e
+        with (
+            replacing(path, TakeError) as tmp,
+            zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=1) as z,
+        ):
+            z.writestr("take.json", json.dumps(header, indent=1, default=str))
+            for name, arr in arrays.items():
+                buf = io.BytesIO()
+                np.save(buf, np.ascontiguousarray(arr), allow_pickle=False)
+                member = f"{name}.npy" if name.startswith("curves/") else f"raw/{name}.npy"
+                z.writestr(member, buf.getvalue())
         return path
 
 
