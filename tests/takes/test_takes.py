@@ -1,5 +1,6 @@
 """Take files and the recording journal, including a recording killed mid-take."""
 
+import io
 import os
 import signal
 import socket
@@ -41,6 +42,24 @@ def test_take_round_trip(tmp_path):
     np.testing.assert_array_equal(again.frames.tracked, b.tracked)
     np.testing.assert_array_equal(again.source_time, take.source_time)
     assert again.meta == {"performer": "A", "fps": 60} and again.frames.schema.id == "arkit52"
+
+
+def test_take_bytes_are_the_file_and_read_back_without_a_file(tmp_path):
+    b = batch()
+    take = Take(b, b.time, b.time, {"performer": "B"})
+    data = take.to_bytes()
+    with (
+        zipfile.ZipFile(take.save(tmp_path / "b.fctake")) as f,
+        zipfile.ZipFile(io.BytesIO(data)) as m,
+    ):
+        assert f.namelist() == m.namelist()
+        assert all(f.read(n) == m.read(n) for n in f.namelist())
+    again = Take.from_bytes(data, "clip 7")
+    np.testing.assert_array_equal(again.frames.weights, b.weights)
+    assert again.meta == {"performer": "B"}
+    with pytest.raises(TakeError, match="not a readable take") as e:
+        Take.from_bytes(data[:100], "clip 7")
+    assert "clip 7" in str(e.value)
 
 
 def test_bad_take_files(tmp_path):

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
@@ -43,7 +42,8 @@ from sqlalchemy.engine import Engine
 from sqlalchemy.exc import SQLAlchemyError
 
 from facecast.errors import FacecastError, TakeError
-from facecast.takes import Take, load_take
+from facecast.takes import Take
+from facecast.textfiles import replacing
 
 __all__ = ["CATEGORIES", "MIGRATIONS", "Clip", "Gesticon", "GesticonError", "default_db_path"]
 
@@ -160,16 +160,7 @@ def _take_bytes(take: Take, keep_raw: bool) -> bytes:
         n = min(len(take), 1)
         take = Take(take.frames.select(slice(0, n)), take.source_time[:n], take.receive_time[:n],
                     {**take.meta, "raw_dropped": True}, take.curves)  # fmt: skip
-    with tempfile.TemporaryDirectory() as tmp:
-        p = take.save(Path(tmp) / "clip.fctake")
-        return p.read_bytes()
-
-
-def _load_take_bytes(data: bytes) -> Take:
-    with tempfile.TemporaryDirectory() as tmp:
-        p = Path(tmp) / "clip.fctake"
-        p.write_bytes(data)
-        return load_take(p)
+    return take.to_bytes()
 
 
 class Gesticon:
@@ -377,7 +368,7 @@ class Gesticon:
         self.get(clip_id)
         with self.engine.connect() as conn:
             data = conn.execute(select(clips.c.take).where(clips.c.id == clip_id)).scalar_one()
-        return _load_take_bytes(data)
+        return Take.from_bytes(data, f"gesticon clip {clip_id}")
 
     # -- files
 
@@ -389,13 +380,11 @@ class Gesticon:
         path = Path(path)
         with self.engine.connect() as conn:
             data = conn.execute(select(clips.c.take).where(clips.c.id == clip_id)).scalar_one()
-        tmp = path.with_name(f".{path.name}.tmp")
-        with zipfile.ZipFile(tmp, "w") as z:
+        with replacing(path, GesticonError) as tmp, zipfile.ZipFile(tmp, "w") as z:
             z.writestr(
                 "clip.json", json.dumps({"format": "facecast.clip", "version": 1, **clip.to_dict()})
             )
             z.writestr("take.fctake", data)
-        os.replace(tmp, path)
         return path
 
     def import_clip(self, path: str | os.PathLike) -> int:
@@ -414,7 +403,7 @@ class Gesticon:
         if info.get("format") != "facecast.clip" or info.get("version") != 1:
             raise GesticonError("not a version-1 facecast clip", file=shown, column="format")
         try:
-            take = _load_take_bytes(data)
+            take = Take.from_bytes(data, shown)
         except TakeError as e:
             raise GesticonError(f"the clip's take is damaged: {e.message}", file=shown) from e
         return self.add(

@@ -35,6 +35,7 @@ from facecast.frames import FrameBatch
 from facecast.quat import axis_angle, multiply
 from facecast.sources.frame import Frame
 from facecast.sources.tabular import Table, check_row_lengths, numeric_columns, read_table
+from facecast.textfiles import write_atomic
 
 __all__ = [
     "LiveLinkFaceDecoder",
@@ -372,6 +373,5 @@ def read_gesichter(path: str | os.PathLike) -> list[bytes]:
 def write_gesichter(path: str | os.PathLike, packets: list[bytes]) -> Path:
     """Write datagrams as an LLV ``.gesichter`` recording."""
     body = b"".join(struct.pack(">I", len(p)) + p for p in packets)
-    path = Path(path)
-    path.write_bytes(gzip.compress(bytes([VERSION]) + struct.pack(">I", len(packets)) + body))
-    return path
+    header = bytes([VERSION]) + struct.pack(">I", len(packets))
+    return write_atomic(path, gzip.compress(header + body))

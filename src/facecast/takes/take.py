@@ -23,7 +23,7 @@ from facecast.channels import get_schema
 from facecast.errors import FacecastError, TakeError
 from facecast.frames import FrameBatch
 from facecast.takes.curveset import CURVE_ARRAYS, CurveSet
-from facecast.textfiles import replacing
+from facecast.textfiles import write_atomic
 
 __all__ = ["FORMAT", "Take", "load_take"]
 
@@ -82,7 +82,15 @@ class Take:
 
     def save(self, path: str | os.PathLike) -> Path:
         """Write the ``.fctake`` file atomically (a temporary file renamed into place)."""
-        path = Path(path)
+        return write_atomic(path, self.to_bytes(), TakeError)
+
+    @classmethod
+    def from_bytes(cls, data: bytes, name: str = "(take bytes)") -> Take:
+        """Read a take from the bytes of a ``.fctake`` file; ``name`` is shown in errors."""
+        return _load_zip(io.BytesIO(data), name)
+
+    def to_bytes(self) -> bytes:
+        """The bytes of this take's ``.fctake`` file."""
         f = self.frames
         arrays = {name: getattr(f, name) for name in _RAW}
         arrays["source_time"] = self.source_time
@@ -106,23 +114,20 @@ class Take:
                 "arrays": {k: f"curves/{k}.npy" for k in CURVE_ARRAYS},
             }
             arrays.update({f"curves/{k}": v for k, v in c.arrays().items()})
-        with (
-            replacing(path, TakeError) as tmp,
-            zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=1) as z,
-        ):
+        out = io.BytesIO()
+        with zipfile.ZipFile(out, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=1) as z:
             z.writestr("take.json", json.dumps(header, indent=1, default=str))
             for name, arr in arrays.items():
                 buf = io.BytesIO()
                 np.save(buf, np.ascontiguousarray(arr), allow_pickle=False)
                 member = f"{name}.npy" if name.startswith("curves/") else f"raw/{name}.npy"
                 z.writestr(member, buf.getvalue())
-        return path
+        return out.getvalue()
 
 
-def _load_zip(path: Path) -> Take:
-    shown = str(path)
+def _load_zip(source: Path | io.BytesIO, shown: str) -> Take:
     try:
-        with zipfile.ZipFile(path) as z:
+        with zipfile.ZipFile(source) as z:
             header = json.loads(z.read("take.json"))
             if header.get("format") != FORMAT or header.get("version") != VERSION:
                 raise TakeError(f"not a version-{VERSION} take", file=shown, column="format")
@@ -167,7 +172,7 @@ def load_take(path: str | os.PathLike) -> Take:
     with open(path, "rb") as fh:
         magic = fh.read(4)
     if magic == b"PK\x03\x04":
-        return _load_zip(path)
+        return _load_zip(path, str(path))
     from facecast.takes.journal import JOURNAL_MAGIC, read_journal
 
     if magic == JOURNAL_MAGIC:
