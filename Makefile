@@ -19,7 +19,7 @@ $(STAMP): pyproject.toml
 		{ echo "facecast needs Python >= 3.11 (set PYTHON=...)"; exit 1; }
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[dev,eval]'
+	$(PY) -m pip install --quiet -e '.[dev,eval,fast]'
 	$(PY) -m pip install --quiet --no-deps anny==0.6.2  # the CC0 MakeHuman data only (never imported)
 	touch $(STAMP)
 

@@ -31,7 +31,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import ROOT, write_readme_block
 
 BLENDER = ROOT / ".venv-blender" / "bin" / "python"
-SHARED_TAKE = ROOT.parent / "shared" / "data" / "llf_take_alex_rom_3_excerpt60.csv"
+SHARED = ROOT.parent / "shared" / "data"
+SHARED_TAKE = SHARED / "llf_take_alex_rom_3_excerpt60.csv"
+SHARED_LLV = SHARED / "llv_dao.gesichter"
 
 
 def moving(baked, n=29):
@@ -56,6 +58,7 @@ def compare(name, frames, vals, names, error):
     t = time.perf_counter()
     res = simplify_samples(frames, vals, names, eps)
     row.update(facecast_keys=res.keys_after, facecast_s=time.perf_counter() - t)
+    row["numpy_keys"] = simplify_samples(frames, vals, names, eps, engine="numpy").keys_after
     row["facecast_max_error_ok"] = all(res.max_error[n] <= eps[n] + 1e-9 for n in names)
     x = frames.astype(np.float64)
     t = time.perf_counter()
@@ -70,15 +73,26 @@ def main() -> None:
     ap.add_argument("--write-readme", action="store_true")
     ap.add_argument("--long-minutes", type=float, default=10.0)
     args = ap.parse_args()
+    t = time.perf_counter()  # the first call loads the compiled engine (numba's on-disk cache)
+    simplify_samples(np.arange(8), np.zeros((8, 1)), ["warm-up"], 0.01)
+    first_call_s = time.perf_counter() - t
     rows = []
-    batch, _ = six_emotions(noise=0.002, rng=np.random.default_rng(0))
-    demo = moving(bake(Take.from_frames(batch), fps=30))
-    for e in (0.001, 0.003, 0.01):
-        rows.append(compare("demo performance (noisy), 30 fps", *demo, e))
     if SHARED_TAKE.exists():
         real = moving(bake(Take.from_frames(read_frames(SHARED_TAKE)), fps=30))
         for e in (0.001, 0.003):
-            rows.append(compare("real Live Link Face take (shared excerpt), 30 fps", *real, e))
+            rows.append(compare("real Live Link Face take CSV (shared excerpt), 30 fps", *real, e))
+    if SHARED_LLV.exists():
+        real = moving(bake(Take.from_frames(read_frames(SHARED_LLV)), fps=30))
+        for e in (0.001, 0.003, 0.01):
+            rows.append(compare("real Live Link Face recording `llv_dao`, 30 fps", *real, e))
+    batch, _ = six_emotions(noise=0.002, rng=np.random.default_rng(0))
+    demo = moving(bake(Take.from_frames(batch), fps=30))
+    for e in (0.001, 0.003, 0.01):
+        rows.append(compare("demo performance with tracker noise, 30 fps", *demo, e))
+    clean, _ = six_emotions()
+    demo = moving(bake(Take.from_frames(clean), fps=30))
+    for e in (0.001, 0.003):
+        rows.append(compare("demo performance, noise-free (synthetic smoothstep)", *demo, e))
     # speed: 10 minutes at 60 fps, 45 channels
     n = int(args.long_minutes * 60 * 60)
     b = bake(Take.from_frames(batch), fps=60)
@@ -87,11 +101,15 @@ def main() -> None:
     cols = np.resize(np.arange(30), 45)
     tile = np.tile(b.values[:, cols], (int(np.ceil(n / len(b.frames))) + 1, 1))[:n]
     tile = tile.astype(np.float64) + np.random.default_rng(1).normal(0, 0.0005, tile.shape)
+    names45 = [f"c{i}" for i in range(45)]
     t = time.perf_counter()
-    res = simplify_samples(np.arange(n), tile, [f"c{i}" for i in range(45)], 0.002)
+    res = simplify_samples(np.arange(n), tile, names45, 0.002)
     long_s = time.perf_counter() - t
+    t = time.perf_counter()
+    plain = simplify_samples(np.arange(n), tile, names45, 0.002, engine="numpy")
+    plain_s = time.perf_counter() - t
     lines = [
-        "| take | error bound | facecast keys | Blender decimate keys | RDP keys "
+        "| take | error bound | facecast keys (NumPy engine) | Blender decimate keys | RDP keys "
         "| facecast / Blender | time facecast / Blender |",
         "|---|---|---|---|---|---|---|",
     ]
@@ -105,15 +123,17 @@ def main() -> None:
         lines.append(
             f"| {r['take']} ({r['frames']} frames, {r['channels']} moving channels) "
             f"| Blender's measured max ≤ {r['max_eps']:.4f} (asked {r['error']:g}) "
-            f"| {r['facecast_keys']} | "
+            f"| {r['facecast_keys']} ({r['numpy_keys']}) | "
             f"{r.get('blender_keys', '—')} | {r['rdp_keys']} | {ratio} | {times} |"
         )
     lines += [
         "",
         f"Speed: {n:,} frames × 45 channels ({n / 3600:g} min at 60 fps) at error 0.002: "
-        f"{long_s:.1f} s, {res.keys_after:,} keys kept of {res.keys_before:,}, "
-        f"measured max error {res.worst():.4f} "
-        "(target ≤ 2 s).",
+        f"{long_s:.2f} s with the {res.engine} engine, {res.keys_after:,} keys kept of "
+        f"{res.keys_before:,}, measured max error {res.worst():.4f} (target ≤ 2 s); "
+        f"the NumPy engine (no numba) {plain_s:.1f} s, {plain.keys_after:,} keys. "
+        f"The first call in a process took {first_call_s:.2f} s (loading the compiled code; "
+        "the very first run after installing also compiles it, about 8 s, once).",
     ]
     assert all(r["facecast_max_error_ok"] for r in rows)
     print("\n".join(lines))

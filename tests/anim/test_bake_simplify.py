@@ -89,3 +89,36 @@ def test_simplify_the_real_take_within_the_bound(shared):
     for eps in (0.0005, 0.002):
         res = simplify_samples(baked.frames, baked.values, names, eps)
         assert res.worst() <= eps + 1e-9 and res.keys_after < res.keys_before
+
+
+@pytest.mark.parametrize("engine", ["compiled", "numpy"])
+def test_both_engines_keep_the_bound_on_aligned_and_single_channels(engine):
+    batch, _ = six_emotions(noise=0.002, rng=np.random.default_rng(3))
+    baked = bake(Take.from_frames(batch), fps=30)
+    names = list(baked.channels[:29])
+    groups = [names[:3], names[3:5]]
+    res = simplify_samples(baked.frames, baked.values[:, :29], names, 0.002, groups, engine=engine)
+    assert res.engine == engine
+    assert res.worst() <= 0.002 + 1e-9
+    for g in groups:
+        for c in g[1:]:
+            np.testing.assert_array_equal(res.curves[c].x, res.curves[g[0]].x)
+
+
+def test_the_compiled_engine_finds_fewer_keys_with_its_handle_lengths():
+    batch, _ = six_emotions(noise=0.002, rng=np.random.default_rng(0))
+    baked = bake(Take.from_frames(batch), fps=30)
+    names = list(baked.channels[:29])
+    fast = simplify_samples(baked.frames, baked.values[:, :29], names, 0.003, engine="compiled")
+    plain = simplify_samples(baked.frames, baked.values[:, :29], names, 0.003, engine="numpy")
+    assert fast.worst() <= 0.003 + 1e-9 and plain.worst() <= 0.003 + 1e-9
+    assert fast.keys_after < 0.95 * plain.keys_after
+    frac = np.concatenate(
+        [(c.right[:-1, 0] - c.x[:-1]) / np.diff(c.x) for c in fast.curves.values() if len(c) > 1]
+    )
+    assert (np.abs(frac - 1 / 3) > 1e-6).any()  # some segments use other handle lengths
+
+
+def test_unknown_engine_is_refused():
+    with pytest.raises(ValueError, match="unknown engine"):
+        simplify_samples(np.arange(3), np.zeros((3, 1)), ["a"], 0.1, engine="gpu")

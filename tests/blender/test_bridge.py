@@ -15,6 +15,9 @@ def test_simplified_and_auto_curves_round_trip_through_blender(blender):
     baked = bake(Take.from_frames(batch), fps=30)
     names = [baked.channels[i] for i in range(8)]
     res = simplify_samples(baked.frames, baked.values[:, :8], names, 0.002)
+    # handle lengths other than 1/3 of the span (the compiled engine's grid) go through too
+    fractions = [(c.right[:-1, 0] - c.x[:-1]) / np.diff(c.x) for c in res.curves.values()]
+    assert any((np.abs(f - 1 / 3) > 1e-6).any() for f in fractions)
     frames = np.linspace(0, baked.frames[-1], 300)
 
     def spec(c, at):

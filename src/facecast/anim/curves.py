@@ -93,23 +93,38 @@ def auto_clamped_handles(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.n
 
 
 def _solve_u(x: np.ndarray, x0, x1, x2, x3) -> np.ndarray:
-    """Parameter u in [0, 1] of the cubic Bézier x(u) = x (monotonic after correction)."""
-    lo = np.zeros_like(x)
-    hi = np.ones_like(x)
+    """Parameter u in [0, 1] of the cubic Bézier x(u) = x (monotonic after correction).
+
+    Newton steps safeguarded by bisection, each point until it is within 1e-10 frames (only
+    the points not yet converged are iterated; where x is linear in u that is after one step)."""
+    x, x0, x1, x2, x3 = np.broadcast_arrays(
+        *(np.asarray(v, np.float64) for v in (x, x0, x1, x2, x3))
+    )
     c1 = 3 * (x1 - x0)
     c2 = 3 * (x0 - 2 * x1 + x2)
     c3 = x3 - x0 + 3 * (x1 - x2)
     u = np.clip((x - x0) / np.where(x3 > x0, x3 - x0, 1.0), 0.0, 1.0)
-    for _ in range(40):  # Newton steps safeguarded by bisection; converges to float precision
-        f = ((c3 * u + c2) * u + c1) * u + x0 - x
-        lo = np.where(f < 0, u, lo)
-        hi = np.where(f > 0, u, hi)
-        df = (3 * c3 * u + 2 * c2) * u + c1
+    lo = np.zeros_like(u)
+    hi = np.ones_like(u)
+    idx = np.arange(u.size)
+    uf, lof, hif = u.ravel(), lo.ravel(), hi.ravel()
+    c1, c2, c3, x0, xf = c1.ravel(), c2.ravel(), c3.ravel(), x0.ravel(), x.ravel()
+    for _ in range(80):
+        v = uf[idx]
+        a1, a2, a3 = c1[idx], c2[idx], c3[idx]
+        f = ((a3 * v + a2) * v + a1) * v + x0[idx] - xf[idx]
+        live = np.abs(f) >= 1e-10
+        if not live.any():
+            break
+        idx, v, f, a1, a2, a3 = idx[live], v[live], f[live], a1[live], a2[live], a3[live]
+        lo_, hi_ = np.where(f < 0, v, lof[idx]), np.where(f > 0, v, hif[idx])
+        lof[idx], hif[idx] = lo_, hi_
+        df = (3 * a3 * v + 2 * a2) * v + a1
         with np.errstate(invalid="ignore", divide="ignore"):
-            step = u - f / df
-        bad = ~np.isfinite(step) | (step <= lo) | (step >= hi)
-        u = np.where(bad, (lo + hi) / 2, step)
-    return u
+            step = v - f / df
+        bad = ~np.isfinite(step) | (step <= lo_) | (step >= hi_)
+        uf[idx] = np.where(bad, (lo_ + hi_) / 2, step)
+    return uf.reshape(u.shape)
 
 
 @dataclass(eq=False)

@@ -1,27 +1,60 @@
 """Key reduction with a guaranteed maximum error.
 
 Each channel's densely baked samples are covered greedily by the longest Bézier segments that
-stay within the error bound: from a key, segment lengths grow by doubling until a fit fails, then a
-binary search finds the longest one that fits. A segment keeps its end keys at the sampled values
-and puts its handles at 1/3 and 2/3 of the span in time (so time is linear in the Bézier
-parameter); the two handle values are the least-squares fit to the samples, and the segment is
-accepted only if the largest deviation at every sample is within the bound — the guarantee is
-measured, not assumed. With ``align`` the channels of one group share their keys (the paper
-group's "Simplify Multiple F-Curves"): a segment must fit every channel of the group.
+stay within the error bound: from a key, segment lengths grow by doubling (from the last segment's
+length) until a fit fails, then a binary search finds the longest one that fits. Keys stay at
+sampled frames and values (as with Blender's decimate). Within a segment the two handle values are
+the least-squares fit to the samples, for a handle *length* pair taken from a small grid of
+fractions of the span (:data:`HANDLE_FRACTIONS`, tried in order, 1/3 first — with 1/3 time is
+linear in the Bézier parameter); a segment is accepted only if the largest deviation at every
+sample is within the bound, so the guarantee is measured, not assumed. With ``align`` the channels
+of one group share their keys (the paper group's "Simplify Multiple F-Curves"): a segment must fit
+every channel of the group, each with its own handles.
+
+Two engines give the same kind of result:
+
+- with `numba <https://numba.pydata.org>`_ installed (the ``fast`` extra), a compiled greedy
+  search per channel (group) that tries the whole handle grid;
+- without it, a NumPy search that runs all channels in lockstep, one candidate segment per channel
+  and round, with 1/3 handles only (more keys, same guarantee).
 
 Curves come back with free handles and evaluate as Blender F-curves (:mod:`facecast.anim.curves`).
 """
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
 from facecast.anim.curves import BEZIER, Curve
 
-__all__ = ["SimplifyResult", "fit_segment", "rdp", "simplify_samples"]
+try:  # the compiled engine is optional (extra "fast")
+    from facecast.anim import _simplify_jit
+except ImportError:  # pragma: no cover - exercised where numba is absent
+    _simplify_jit = None
+
+__all__ = [
+    "HANDLE_FRACTIONS",
+    "SimplifyResult",
+    "fit_segment",
+    "have_compiled_engine",
+    "rdp",
+    "simplify_samples",
+]
+
+#: Handle lengths tried, as fractions of a segment's span (left and right independently).
+HANDLE_FRACTIONS = (1 / 3, 0.15, 0.6, 1.0)
+_GRID = tuple(itertools.product(HANDLE_FRACTIONS, repeat=2))
+_TABLE_MAX = 256  # segments up to this many frames use tabulated Bézier parameters
+
+
+def have_compiled_engine() -> bool:
+    """Whether the compiled (numba) engine is available."""
+    return _simplify_jit is not None
 
 
 def fit_segment(s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -56,45 +89,6 @@ def fit_segment(s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return a, b, np.abs(fit - s).max(axis=0)
 
 
-def _keys(samples: np.ndarray, eps: np.ndarray) -> tuple[list[int], list[tuple]]:
-    """Greedy longest-segment cover of (K, C) samples within eps (C,)."""
-    k = len(samples)
-    keys, handles = [0], []
-    i = 0
-    while i < k - 1:
-        best_j, best = i + 1, fit_segment(samples[i : i + 2])
-        step = 2
-        bad = None
-        while i + step < k:
-            fit = fit_segment(samples[i : i + step + 1])
-            if (fit[2] <= eps).all():
-                best_j, best = i + step, fit
-                step *= 2
-            else:
-                bad = i + step
-                break
-        if bad is None and best_j < k - 1:
-            fit = fit_segment(samples[i:])
-            if (fit[2] <= eps).all():
-                best_j, best = k - 1, fit
-            else:
-                bad = k - 1
-        if bad is not None:
-            lo, hi = best_j, bad
-            while hi - lo > 1:
-                mid = (lo + hi) // 2
-                fit = fit_segment(samples[i : mid + 1])
-                if (fit[2] <= eps).all():
-                    lo, best = mid, fit
-                else:
-                    hi = mid
-            best_j = lo
-        keys.append(best_j)
-        handles.append((best[0], best[1]))
-        i = best_j
-    return keys, handles
-
-
 def _fit_many(
     samples: np.ndarray, start: np.ndarray, stop: np.ndarray, col: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -126,88 +120,123 @@ def _fit_many(
     return a, b, np.where(mask, dev, 0.0).max(1)
 
 
-def _keys_lockstep(samples: np.ndarray, eps: np.ndarray) -> list[tuple[list[int], list[tuple]]]:
-    """The same greedy search as :func:`_keys`, for many independent channels at once.
+def _lockstep(samples: np.ndarray, eps: np.ndarray, units: list[list[int]]):
+    """NumPy engine: every unit (a channel or an aligned group) runs its own greedy search;
+    each round fits one candidate segment per unit, all at once (padded arrays, in buckets of
+    similar length). Handles at 1/3 only. Returns (keys per unit, (g, a, b) per column and
+    segment)."""
+    k, ncol = samples.shape
+    nu = len(units)
+    sizes = np.array([len(u) for u in units], np.int64)
+    ucol = np.concatenate([np.asarray(u, np.int64) for u in units])
+    ustart = np.r_[0, np.cumsum(sizes)[:-1]]
+    i = np.zeros(nu, np.int64)  # current key
+    lo = np.full(nu, min(1, k - 1), np.int64)  # best feasible end so far
+    hi = np.zeros(nu, np.int64)  # first infeasible end (bisection); 0 while doubling
+    step = np.full(nu, 2, np.int64)
+    done = np.full(nu, k <= 1)
+    nxt = min(1, k - 1)
+    ba = samples[0] + (samples[nxt] - samples[0]) / 3
+    bb = samples[0] + 2 * (samples[nxt] - samples[0]) / 3
+    keys: list[list[int]] = [[0] for _ in range(nu)]
+    segs: list[list[tuple]] = [[] for _ in range(ncol)]
 
-    Every channel runs its own search (doubling, then bisection, then the next key); each round
-    fits one candidate segment per channel, all channels in one set of array operations (segments
-    padded to the longest). Returns ``(keys, handles)`` per channel.
-    """
-    k, c = samples.shape
-    ch = np.arange(c)
-    i = np.zeros(c, np.int64)  # current key
-    step = np.full(c, 2, np.int64)
-    lo = np.full(c, 1, np.int64)  # best feasible end so far
-    hi = np.zeros(c, np.int64)  # first infeasible end (bisection), 0 = doubling
-    best_a = samples[0] + (samples[1] - samples[0]) / 3 if k > 1 else samples[0]
-    best_b = samples[0] + 2 * (samples[1] - samples[0]) / 3 if k > 1 else samples[0]
-    keys: list[list[int]] = [[0] for _ in range(c)]
-    handles: list[list[tuple]] = [[] for _ in range(c)]
-    done = np.full(c, k <= 1)
+    def columns(us: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        rep = np.repeat(np.arange(len(us)), sizes[us])
+        first = np.repeat(np.cumsum(sizes[us]) - sizes[us], sizes[us])
+        return rep, ucol[ustart[us][rep] + np.arange(len(rep)) - first]
 
-    def accept(m: np.ndarray) -> None:
-        nonlocal best_a, best_b
-        for q in np.flatnonzero(m):
+    def accept(us: np.ndarray) -> None:
+        for q in us.tolist():
             keys[q].append(int(lo[q]))
-            handles[q].append((float(best_a[q]), float(best_b[q])))
-        prev_len = lo - i
-        i[m] = lo[m]
-        done[m] = i[m] >= k - 1
-        step[m] = np.maximum(2, prev_len[m])  # warm start: the last segment's length
-        hi[m] = 0
-        nxt = np.minimum(i + 1, k - 1)
-        lo[m] = nxt[m]
-        y0, y1 = samples[i, ch], samples[nxt, ch]
-        best_a = np.where(m, y0 + (y1 - y0) / 3, best_a)
-        best_b = np.where(m, y0 + 2 * (y1 - y0) / 3, best_b)
+        rep, cc = columns(us)
+        for c, a, b in zip(cc.tolist(), ba[cc].tolist(), bb[cc].tolist(), strict=True):
+            segs[c].append((0, a, b))
+        prev = lo[us] - i[us]
+        i[us] = lo[us]
+        done[us] = i[us] >= k - 1
+        step[us] = np.maximum(2, prev)  # warm start: the last segment's length
+        hi[us] = 0
+        lo[us] = np.minimum(i[us] + 1, k - 1)
+        y0, y1 = samples[i[us][rep], cc], samples[lo[us][rep], cc]
+        ba[cc], bb[cc] = y0 + (y1 - y0) / 3, y0 + 2 * (y1 - y0) / 3
 
     while not done.all():
-        act = ~done
         doubling = hi == 0
-        # channels at the last frame by doubling, or with nothing left to bisect: take the key,
-        # and search on from it in this same round
-        finish = act & ((doubling & (lo >= k - 1)) | (~doubling & (hi - lo <= 1)))
+        finish = ~done & ((doubling & (lo >= k - 1)) | (~doubling & (hi - lo <= 1)))
         if finish.any():
-            accept(finish)
-            act = ~done
-            if not act.any():
+            accept(np.flatnonzero(finish))
+            if done.all():
                 break
             doubling = hi == 0
-        j = np.where(doubling, np.minimum(i + step, k - 1), (lo + hi) // 2)
-        idx_c = np.flatnonzero(act)
-        length = (j - i)[idx_c]
-        a = np.empty(len(idx_c))
-        b = np.empty(len(idx_c))
-        err = np.empty(len(idx_c))
-        # fit channels in buckets of similar segment length, so a few long segments do not pad
-        # every short one
+        us = np.flatnonzero(~done)
+        j = np.where(doubling[us], np.minimum(i[us] + step[us], k - 1), (lo[us] + hi[us]) // 2)
+        rep, cc = columns(us)
+        start, stop = i[us][rep], j[rep]
+        a = np.empty(len(cc))
+        b = np.empty(len(cc))
+        err = np.empty(len(cc))
+        # buckets of similar segment length, so a few long segments do not pad every short one
+        length = stop - start
         bucket = np.minimum(np.log2(np.maximum(length, 1)).astype(int) // 2, 8)
-        for bkt in np.unique(bucket):
-            sel = np.flatnonzero(bucket == bkt)
-            a[sel], b[sel], err[sel] = _fit_many(samples, i[idx_c[sel]], j[idx_c[sel]], idx_c[sel])
-        ok = err <= eps[idx_c]
-        jj = j[idx_c]
-        good = idx_c[ok]
-        lo[good] = jj[ok]
-        best_a[good], best_b[good] = a[ok], b[ok]
-        dbl = doubling[idx_c]
-        step[idx_c[ok & dbl]] *= 2
-        bad = idx_c[~ok]
-        hi[bad] = jj[~ok]
-        # a doubling channel that reached the end feasibly is finished next round (lo == k - 1)
-    return [(keys[q], handles[q]) for q in range(c)]
+        for bk in np.unique(bucket):
+            sel = np.flatnonzero(bucket == bk)
+            a[sel], b[sel], err[sel] = _fit_many(samples, start[sel], stop[sel], cc[sel])
+        ok = np.ones(len(us), bool)
+        np.logical_and.at(ok, rep, err <= eps[cc])
+        lo[us[ok]] = j[ok]
+        fit = ok[rep]
+        ba[cc[fit]], bb[cc[fit]] = a[fit], b[fit]
+        step[us[ok & doubling[us]]] *= 2
+        hi[us[~ok]] = j[~ok]
+    return keys, segs
 
 
-def _curve(frames: np.ndarray, values: np.ndarray, keys: list[int], handles: list[tuple]) -> Curve:
+@lru_cache(maxsize=2)
+def _u_table(grid: tuple) -> np.ndarray:
+    """(N + 1, G, N + 1) Bézier parameter u at each frame of a length-n segment (n ≤ N), per
+    handle pair of the grid, solved from x(u) = frame as Blender does."""
+    fa = np.array([p[0] for p in grid])
+    fb = np.array([p[1] for p in grid])
+    return _simplify_jit.build_table(fa, fb, _TABLE_MAX)
+
+
+def _compiled(samples: np.ndarray, eps: np.ndarray, units: list[list[int]], grid: tuple):
+    """numba engine: one compiled greedy search per unit, trying every handle pair."""
+    k, ncol = samples.shape
+    fa = np.array([p[0] for p in grid])
+    fb = np.array([p[1] for p in grid])
+    table = _u_table(grid)
+    data = np.ascontiguousarray(samples.T)
+    keys: list[list[int]] = []
+    segs: list[list[tuple]] = [[] for _ in range(ncol)]
+    for unit in units:
+        cols = np.asarray(unit, np.int64)
+        out_k = np.empty(k, np.int64)
+        out_g = np.empty((k, len(cols)), np.int64)
+        out_a = np.empty((k, len(cols)))
+        out_b = np.empty((k, len(cols)))
+        n = _simplify_jit.greedy(data, cols, eps[cols], fa, fb, table, out_k, out_g, out_a, out_b)
+        keys.append(out_k[:n].tolist())
+        for q, c in enumerate(unit):
+            segs[c] = list(
+                zip(out_g[: n - 1, q].tolist(), out_a[: n - 1, q].tolist(),
+                    out_b[: n - 1, q].tolist(), strict=True)
+            )  # fmt: skip
+    return keys, segs
+
+
+def _curve(frames: np.ndarray, values: np.ndarray, keys: list[int], segs: list[tuple]) -> Curve:
     x = frames[keys].astype(np.float64)
     y = values[keys].astype(np.float64)
     n = len(keys)
     left = np.stack([x, y], axis=1)
     right = left.copy()
-    for s, (a, b) in enumerate(handles):
+    for s, (g, a, b) in enumerate(segs):
         span = x[s + 1] - x[s]
-        right[s] = (x[s] + span / 3, a)
-        left[s + 1] = (x[s + 1] - span / 3, b)
+        fa, fb = _GRID[g]
+        right[s] = (x[s] + fa * span, a)
+        left[s + 1] = (x[s + 1] - fb * span, b)
     if n:
         left[0], right[-1] = (x[0] - 1, y[0]), (x[-1] + 1, y[-1])
     return Curve(x, y, np.full(n, BEZIER, np.int8), left, right, np.zeros(n, bool))
@@ -221,6 +250,7 @@ class SimplifyResult:
     keys_before: int
     keys_after: int
     max_error: dict[str, float]  # measured at every original frame
+    engine: str = "numpy"
 
     def worst(self) -> float:
         return max(self.max_error.values()) if self.max_error else 0.0
@@ -232,6 +262,7 @@ def simplify_samples(
     channels: Sequence[str],
     max_error: float | dict[str, float],
     groups: Sequence[Sequence[str]] | None = None,
+    engine: str = "auto",
 ) -> SimplifyResult:
     """Simplify baked samples.
 
@@ -243,39 +274,42 @@ def simplify_samples(
         Largest allowed deviation, in the channel's rig units.
     groups : list of channel lists, optional
         Channels that share their keys; channels in no group are simplified alone.
+    engine : "auto", "compiled" or "numpy"
+        "auto" uses the compiled engine when numba is installed.
     """
     frames = np.asarray(frames)
     values = np.asarray(values, dtype=np.float64)
     index = {c: i for i, c in enumerate(channels)}
     eps = np.array(
-        [max_error.get(c, 0.0) if isinstance(max_error, dict) else max_error for c in channels]
+        [max_error.get(c, 0.0) if isinstance(max_error, dict) else max_error for c in channels],
+        dtype=np.float64,
     )
     grouped = [list(g) for g in (groups or [])]
     seen = {c for g in grouped for c in g}
     grouped += [[c] for c in channels if c not in seen]
+    units = [[index[c] for c in g] for g in grouped]
+    if engine == "auto":
+        engine = "compiled" if _simplify_jit is not None else "numpy"
+    if engine == "compiled":
+        if _simplify_jit is None:
+            raise RuntimeError("the compiled engine needs numba (pip install 'facecast[fast]')")
+        unit_keys, segs = _compiled(values, eps, units, _GRID)
+    elif engine == "numpy":
+        unit_keys, segs = _lockstep(values, eps, units)
+    else:
+        raise ValueError(f"unknown engine {engine!r} (auto, compiled or numpy)")
     curves: dict[str, Curve] = {}
-    singles = [g[0] for g in grouped if len(g) == 1]
-    if singles:
-        cols = [index[c] for c in singles]
-        for c, (keys, hs) in zip(singles, _keys_lockstep(values[:, cols], eps[cols]), strict=True):
-            curves[c] = _curve(frames, values[:, index[c]], keys, hs)
-    for g in grouped:
-        if len(g) == 1:
-            continue
-        cols = [index[c] for c in g]
-        keys, handles = _keys(values[:, cols], eps[cols])
-        for j, c in enumerate(g):
-            hs = [(a[j], b[j]) for a, b in handles]
-            curves[c] = _curve(frames, values[:, cols[j]], keys, hs)
-    errors = {
-        c: float(np.abs(curves[c].evaluate(frames.astype(np.float64)) - values[:, index[c]]).max())
-        for c in channels
-    }
+    for unit, keys in zip(units, unit_keys, strict=True):
+        for col in unit:
+            curves[channels[col]] = _curve(frames, values[:, col], keys, segs[col])
+    t = frames.astype(np.float64)
+    errors = {c: float(np.abs(curves[c].evaluate(t) - values[:, index[c]]).max()) for c in channels}
     return SimplifyResult(
         curves={c: curves[c] for c in channels},
         keys_before=len(frames) * len(channels),
         keys_after=sum(len(curves[c]) for c in channels),
         max_error=errors,
+        engine=engine,
     )
 
 
