@@ -7,6 +7,12 @@ STAMP  := $(VENV)/.installed
 BLENDER_VENV := .venv-blender
 BLENDER_PY   := $(BLENDER_VENV)/bin/python
 BLENDER_STAMP := $(BLENDER_VENV)/.installed
+BLENDER5_VENV := .venv-blender5
+BLENDER5_PY   := $(BLENDER5_VENV)/bin/python
+BLENDER5_STAMP := $(BLENDER5_VENV)/.installed
+# what the extension needs inside Blender besides bpy: the core (editable here; bundled as a wheel
+# by `make addon`), the CC0 character data and the ffmpeg binary for rendering
+BLENDER_EXTRAS := -e . imageio-ffmpeg
 
 NODE_STAMP := tools/node/node_modules/.installed
 
@@ -39,12 +45,21 @@ chromium:
 
 # Blender as a Python module, in its own environment (bpy pins its own numpy): the Blender tests
 # run their scripts with it, so the core environment stays free of bpy.
-blender-env: $(BLENDER_STAMP)
+blender-env: $(BLENDER_STAMP) $(BLENDER5_STAMP)
 
-$(BLENDER_STAMP):
+$(BLENDER_STAMP): pyproject.toml
 	test -x $(BLENDER_PY) || $(PYTHON) -m venv $(BLENDER_VENV)
 	$(BLENDER_PY) -m pip install --quiet "bpy==4.5.*"
+	$(BLENDER_PY) -m pip install --quiet $(BLENDER_EXTRAS)
+	$(BLENDER_PY) -m pip install --quiet --no-deps anny==0.6.2
 	touch $(BLENDER_STAMP)
+
+$(BLENDER5_STAMP): pyproject.toml
+	test -x $(BLENDER5_PY) || $(PYTHON) -m venv $(BLENDER5_VENV)
+	$(BLENDER5_PY) -m pip install --quiet "bpy==5.0.*"
+	$(BLENDER5_PY) -m pip install --quiet $(BLENDER_EXTRAS)
+	$(BLENDER5_PY) -m pip install --quiet --no-deps anny==0.6.2
+	touch $(BLENDER5_STAMP)
 
 # The Khronos glTF validator (npm), for the .glb export tests.
 node-tools: $(NODE_STAMP)
@@ -63,4 +78,4 @@ bench: $(STAMP)
 	$(PY) benchmarks/simplify.py
 
 clean:
-	rm -rf $(VENV) $(BLENDER_VENV) build dist src/*.egg-info .pytest_cache .ruff_cache
+	rm -rf $(VENV) $(BLENDER_VENV) $(BLENDER5_VENV) build dist src/*.egg-info .pytest_cache .ruff_cache

@@ -7,9 +7,13 @@ Output JSON: {"keys": [n per channel], "max_error": [measured per channel], "sec
 import json
 import sys
 import time
+from pathlib import Path
 
 import bpy
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "blender"))
 import numpy as np
+from facecast_blender import bridge
 
 data = json.load(sys.stdin)
 x = np.asarray(data["frames"], dtype=np.float32)
@@ -20,7 +24,7 @@ for c, values in enumerate(data["values"]):
     prop = f'["ch{c}"]'
     obj[f"ch{c}"] = 0.0
     obj.keyframe_insert(prop, frame=float(x[0]))
-    fc = next(f for f in obj.animation_data.action.fcurves if f.data_path == prop)
+    fc = next(f for f in bridge.fcurves_for(obj) if f.data_path == prop)
     fc.keyframe_points.add(len(x) - 1)
     co = np.stack([x, np.asarray(values, dtype=np.float32)], axis=1).ravel()
     fc.keyframe_points.foreach_set("co", co)

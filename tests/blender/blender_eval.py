@@ -6,8 +6,12 @@ Output: {"curves": [{"left": [[x, y]...], "right": [...], "values": [...]}]}.
 
 import json
 import sys
+from pathlib import Path
 
 import bpy
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "blender"))
+from facecast_blender import bridge
 
 data = json.load(sys.stdin)
 out = []
@@ -19,9 +23,7 @@ for spec in data["curves"]:
         obj.location[0] = y
         obj.keyframe_insert("location", index=0, frame=x)
     fc = next(
-        f
-        for f in obj.animation_data.action.fcurves
-        if f.data_path == "location" and f.array_index == 0
+        f for f in bridge.fcurves_for(obj) if f.data_path == "location" and f.array_index == 0
     )
     fc.auto_smoothing = spec.get("smoothing", "NONE")
     for kp in fc.keyframe_points:

@@ -1,5 +1,6 @@
-"""Blender tests run their scripts under the real bpy wheel in ``.venv-blender`` (``make
-blender-env``); they skip cleanly where it is absent."""
+"""Blender tests run their scripts under the real bpy wheels — Blender 4.5 LTS in
+``.venv-blender`` and 5.0 in ``.venv-blender5`` (``make blender-env``) — once per version; a
+version whose environment is absent is skipped cleanly (the core tests never need bpy)."""
 
 from __future__ import annotations
 
@@ -12,24 +13,31 @@ import pytest
 
 from tests.conftest import ROOT
 
-BLENDER_PY = Path(
-    os.environ.get("FACECAST_BLENDER_PYTHON", ROOT / ".venv-blender" / "bin" / "python")
-)
+VERSIONS = {
+    "4.5": Path(
+        os.environ.get("FACECAST_BLENDER_PYTHON", ROOT / ".venv-blender" / "bin" / "python")
+    ),
+    "5.0": Path(
+        os.environ.get("FACECAST_BLENDER5_PYTHON", ROOT / ".venv-blender5" / "bin" / "python")
+    ),
+}
 
 
-@pytest.fixture(scope="session")
-def blender():
+@pytest.fixture(scope="session", params=list(VERSIONS), ids=[f"blender{v}" for v in VERSIONS])
+def blender(request):
     """Run a script of ``tests/blender`` under bpy with JSON in and out."""
-    if not BLENDER_PY.exists():
-        pytest.skip("the bpy wheel is not installed (make blender-env)")
+    python = VERSIONS[request.param]
+    if not python.exists():
+        pytest.skip(f"the bpy {request.param} wheel is not installed (make blender-env)")
 
-    def run(script: str, payload: dict) -> dict:
+    def run(script: str, payload: dict, timeout: float = 600) -> dict:
         proc = subprocess.run(
-            [str(BLENDER_PY), str(Path(__file__).with_name(script))],
-            input=json.dumps(payload), capture_output=True, text=True, timeout=300,
+            [str(python), str(Path(__file__).with_name(script))],
+            input=json.dumps(payload), capture_output=True, text=True, timeout=timeout,
         )  # fmt: skip
         if proc.returncode != 0:
             raise AssertionError(f"{script} failed:\n{proc.stderr[-3000:]}")
         return json.loads(proc.stdout.strip().splitlines()[-1])
 
+    run.version = request.param
     return run

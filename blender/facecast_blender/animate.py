@@ -1,0 +1,111 @@
+"""A take's rig curves onto the face board, as a capture layer and an edit layer.
+
+The capture is one action on an NLA track (``facecast capture``), written in bulk through
+:mod:`.bridge`; on top, the armature's active action (``facecast edit``) blends with *Add*, so
+keys set by hand are offsets to the capture and never change it — the core's layer model
+(``facecast.anim.edit``). Baking the edit layer down is the core's job (``facecast edit
+bake-down``) or Blender's own NLA bake.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import bpy
+import numpy as np
+
+from . import bridge
+
+CAPTURE_TRACK = "facecast capture"
+EDIT_SUFFIX = " edit"
+
+
+@lru_cache(maxsize=8)
+def targets_for(rig_id: str) -> dict:
+    """Where each channel of rig ``rig_id`` lives on a facecast face board (from the core)."""
+    from facecast.character.scene import channel_targets
+    from facecast.rig.model import load_rig
+
+    return channel_targets(load_rig(rig_id))
+
+
+def board_targets(board) -> dict:
+    return targets_for(board.get("facecast_rig", "mhx-panel"))
+
+
+def apply_pose(board, values: dict) -> None:
+    """Pose the board with ``{rig channel: value}`` (the live preview; no keys are set)."""
+    targets = board_targets(board)
+    for channel, value in values.items():
+        t = targets.get(channel)
+        if t is None:
+            continue
+        if t.kind == "property":
+            board[channel] = float(value)
+        else:
+            board.path_resolve(t.data_path)[t.index] = float(value) * t.scale
+
+
+def read_pose(board) -> dict:
+    """``{rig channel: value}`` of the board's current pose (for calibration rows)."""
+    out = {}
+    for channel, t in board_targets(board).items():
+        if t.kind == "property":
+            out[channel] = float(board.get(channel, 0.0))
+        else:
+            out[channel] = float(board.path_resolve(t.data_path)[t.index]) / t.scale
+    return out
+
+
+def _scaled(curve, scale: float) -> dict:
+    left = np.array(curve.left, np.float64)
+    right = np.array(curve.right, np.float64)
+    left[:, 1] *= scale
+    right[:, 1] *= scale
+    return {
+        "x": curve.x,
+        "y": np.asarray(curve.y) * scale,
+        "interp": curve.interp,
+        "left": left,
+        "right": right,
+        "auto": curve.auto,
+    }
+
+
+def write_action(arm_ob, curves: dict, targets: dict, name: str):
+    """Write ``{rig channel: Curve}`` into a new action on ``arm_ob`` (made its active action);
+    returns the action. Channels with no target (another rig's) are skipped."""
+    adt = arm_ob.animation_data or arm_ob.animation_data_create()
+    adt.action = bpy.data.actions.new(name)
+    fcurves = bridge.fcurves_for(arm_ob, name)
+    for channel, curve in curves.items():
+        t = targets.get(channel)
+        if t is None:
+            continue
+        bridge.write_curve(fcurves, t.data_path, t.index, _scaled(curve, t.scale))
+    return adt.action
+
+
+def load_take(arm_ob, curves: dict, targets: dict, take_name: str = "take"):
+    """Put a take on the armature: capture action on its NLA track, an empty edit action on top
+    (blend *Add*). Returns ``(capture action, edit action)``."""
+    adt = arm_ob.animation_data or arm_ob.animation_data_create()
+    for track in list(adt.nla_tracks):
+        if track.name == CAPTURE_TRACK:
+            adt.nla_tracks.remove(track)
+    keep = adt.action if adt.action and adt.action.name.endswith(EDIT_SUFFIX) else None
+    capture = write_action(arm_ob, curves, targets, f"{take_name} capture")
+    slot = getattr(adt, "action_slot", None)
+    adt.action = None
+    track = adt.nla_tracks.new()
+    track.name = CAPTURE_TRACK
+    start = int(min((c.x[0] for c in curves.values() if len(c)), default=0))
+    strip = track.strips.new(f"{take_name} capture", start, capture)
+    if slot is not None and hasattr(strip, "action_slot"):
+        strip.action_slot = slot
+    strip.blend_type = "REPLACE"
+    edit = keep or bpy.data.actions.new(f"{take_name}{EDIT_SUFFIX}")
+    adt.action = edit
+    bridge.fcurves_for(arm_ob, edit.name)  # give the edit action its slot (kept edits stay)
+    adt.action_blend_type = "ADD"
+    return capture, edit

@@ -1,0 +1,113 @@
+"""Scene settings and state of the extension (PropertyGroups; no state in classes or modules)."""
+
+from __future__ import annotations
+
+import bpy
+from bpy.props import (
+    BoolProperty,
+    CollectionProperty,
+    EnumProperty,
+    FloatProperty,
+    IntProperty,
+    PointerProperty,
+    StringProperty,
+)
+
+SOURCES = [
+    ("livelinkface", "Live Link Face", "Apple ARKit through Epic's Live Link Face app (UDP)"),
+    ("faceshift", "FaceShift (TCP)", "FaceShift Studio's network stream, as in the paper"),
+    ("faceshift-udp", "FaceShift (UDP)", "FaceShift Studio, UDP"),
+    ("vmc", "VMC", "Virtual Motion Capture protocol (OSC over UDP)"),
+    ("openseeface", "OpenSeeFace", "OpenSeeFace tracker (UDP)"),
+]
+RIGS = [
+    ("mhx-panel", "MHX face panel", "The paper's face board: 20 panel controls"),
+    ("arkit-board", "ARKit board", "One slider per ARKit blendshape"),
+]
+REGIONS = [
+    ("ALL", "Whole face", ""),
+    ("brows", "Brows", ""),
+    ("eyes", "Eyes", ""),
+    ("mouth", "Mouth", ""),
+    ("jaw", "Jaw", ""),
+    ("head", "Head", ""),
+]
+ENGINES = [
+    ("workbench", "Workbench", "Fast preview render"),
+    ("eevee", "EEVEE", "Real-time engine (slow headless)"),
+    ("cycles", "Cycles", "Path tracer (CPU)"),
+]
+
+
+class FacecastClip(bpy.types.PropertyGroup):
+    clip_id: IntProperty()
+    category: StringProperty()
+    emotion: StringProperty()
+    duration: FloatProperty()
+
+
+class FacecastSettings(bpy.types.PropertyGroup):
+    # character and rig
+    rig: EnumProperty(name="Rig", items=RIGS, default="mhx-panel")
+    board: PointerProperty(name="Face board", type=bpy.types.Object)
+    body: PointerProperty(name="Body", type=bpy.types.Object)
+    mapping: StringProperty(
+        name="Mapping",
+        default="auto",
+        description="Preset id (paper, auto, auto-faceshift) or file",
+    )
+    # live
+    source: EnumProperty(name="Source", items=SOURCES, default="livelinkface")
+    host: StringProperty(name="Host", default="127.0.0.1", description="Interface to listen on")
+    port: IntProperty(name="Port", default=11111, min=0, max=65535)
+    preview: BoolProperty(name="Preview", default=True, description="Pose the board live")
+    status: StringProperty(name="Status", default="stopped")
+    rate: FloatProperty(name="Rate", default=0.0)
+    tracked: BoolProperty(name="Tracked", default=False)
+    errors: IntProperty(name="Errors", default=0)
+    latency_ms: FloatProperty(name="Latency (ms)", default=0.0)
+    recorded: IntProperty(name="Recorded frames", default=0)
+    calibrated: BoolProperty(name="Neutral calibrated", default=False)
+    # recording
+    use_range: BoolProperty(
+        name="Punch in",
+        default=False,
+        description="Replace only the frame range of the loaded take",
+    )
+    punch_start: IntProperty(name="From", default=1)
+    punch_end: IntProperty(name="To", default=100)
+    region: EnumProperty(name="Region", items=REGIONS, default="ALL")
+    blend: IntProperty(
+        name="Blend", default=5, min=0, description="Frames of crossfade at each end"
+    )
+    # the take on the board
+    take_path: StringProperty(name="Take", subtype="FILE_PATH")
+    max_error: FloatProperty(name="Max error", default=0.002, min=1e-6, precision=4)
+    align: BoolProperty(name="Align axes", default=True)
+    # Gesticon
+    db_path: StringProperty(name="Database", subtype="FILE_PATH", description="Empty: the default")
+    search_text: StringProperty(name="Search")
+    clips: CollectionProperty(type=FacecastClip)
+    clip_index: IntProperty()
+    clip_name: StringProperty(name="Name")
+    clip_category: StringProperty(name="Category", default="emotion")
+    clip_emotion: StringProperty(name="Emotion")
+    clip_tags: StringProperty(name="Tags", description="Comma-separated")
+    clip_performer: StringProperty(name="Performer")
+    # calibration
+    source_shape: StringProperty(name="Source shape", description="Tracker channel to calibrate")
+    # render
+    engine: EnumProperty(name="Engine", items=ENGINES, default="workbench")
+    render_path: StringProperty(name="Video", subtype="FILE_PATH", default="//facecast.mp4")
+    side_video: StringProperty(name="Performer video", subtype="FILE_PATH")
+
+
+CLASSES = (FacecastClip, FacecastSettings)
+
+
+def register() -> None:
+    bpy.types.Scene.facecast = PointerProperty(type=FacecastSettings)
+
+
+def unregister() -> None:
+    del bpy.types.Scene.facecast

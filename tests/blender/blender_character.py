@@ -1,0 +1,88 @@
+"""Run under the bpy wheel: build the character with its face board, put a take on it, read back
+what Blender evaluates, save the scene and reopen it.
+
+Input JSON: {"take": path, "frames": [...], "blend": path, "rig": id}.
+Output JSON: {"version", "shape_names", "values": [[per shape] per frame], "reopened": {...},
+"board": {...}, "eye": {...}}.
+"""
+
+import json
+import sys
+from pathlib import Path
+
+import bpy
+
+root = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(root / "blender"))
+
+from facecast_blender import animate, character  # noqa: E402
+
+from facecast.anim.edit import combined_curves  # noqa: E402
+from facecast.character import FaceModel  # noqa: E402
+from facecast.character.scene import character_scene  # noqa: E402
+from facecast.rig.model import load_rig  # noqa: E402
+from facecast.takes import load_take  # noqa: E402
+
+data = json.load(sys.stdin)
+bpy.ops.wm.read_factory_settings(use_empty=True)
+desc = character_scene(FaceModel.load(), load_rig(data.get("rig", "mhx-panel")))
+body, arm = character.build_character(desc)
+take = load_take(data["take"])
+capture, edit = animate.load_take(arm, combined_curves(take), desc.targets, "demo")
+
+
+def shape_values(ob) -> list[list[float]]:
+    out = []
+    for f in data["frames"]:
+        bpy.context.scene.frame_set(int(f))
+        dg = bpy.context.evaluated_depsgraph_get()
+        key = ob.data.shape_keys.evaluated_get(dg)
+        out.append([key.key_blocks[s].value for s in desc.shapes])
+    return out
+
+
+values = shape_values(body)
+# the board's conventions: a control's local +x is world +X, local +z is world -Z
+pb = arm.pose.bones[desc.rig.controls[0].name]
+m = arm.data.bones[pb.name].matrix_local
+board = {"x_axis": list(m.col[0][:3]), "z_axis": list(m.col[2][:3])}
+
+
+def fcurve_count(action, ob) -> int:
+    slots = getattr(action, "slots", None)
+    if slots is None:
+        return len(action.fcurves)
+    total = 0
+    for layer in action.layers:
+        for strip in layer.strips:
+            for slot in action.slots:
+                bag = strip.channelbag(slot)
+                if bag is not None:
+                    total += len(bag.fcurves)
+    return total
+
+
+before = {"fcurves": fcurve_count(capture, arm), "tracks": len(arm.animation_data.nla_tracks)}
+bpy.ops.wm.save_as_mainfile(filepath=data["blend"])
+bpy.ops.wm.open_mainfile(filepath=data["blend"])
+body2 = next(o for o in bpy.data.objects if o.get(character.TAG) == "body")
+arm2 = next(o for o in bpy.data.objects if o.get(character.TAG) == "face-board")
+strip = arm2.animation_data.nla_tracks[animate.CAPTURE_TRACK].strips[0]
+reopened = {
+    "fcurves": fcurve_count(strip.action, arm2),
+    "tracks": len(arm2.animation_data.nla_tracks),
+    "edit_action": arm2.animation_data.action.name if arm2.animation_data.action else None,
+    "values": shape_values(body2),
+}
+print(
+    json.dumps(
+        {
+            "version": list(bpy.app.version),
+            "shape_names": list(desc.shapes),
+            "values": values,
+            "before": before,
+            "reopened": reopened,
+            "board": board,
+        }
+    )
+)
