@@ -16,7 +16,7 @@ BLENDER_EXTRAS := -e . imageio-ffmpeg
 
 NODE_STAMP := tools/node/node_modules/.installed
 
-.PHONY: demo test lint bench setup clean chromium blender-env node-tools
+.PHONY: demo test lint bench setup clean chromium blender-env node-tools addon
 
 setup: $(STAMP)
 
@@ -68,7 +68,16 @@ $(NODE_STAMP): tools/node/package.json
 	cd tools/node && npm install --no-audit --no-fund --silent
 	touch $(NODE_STAMP)
 
-test: lint chromium blender-env node-tools
+# The Blender extension zip (bundled wheels + packed CC0 face data), built and validated by
+# Blender's own extension tool from the bpy wheel.
+ADDON := dist/facecast_blender-$(shell sed -n 's/^version = "\(.*\)"/\1/p' pyproject.toml).zip
+
+addon: $(ADDON)
+
+$(ADDON): $(STAMP) $(BLENDER_STAMP) pyproject.toml $(wildcard blender/facecast_blender/*) $(wildcard src/facecast/*.py src/facecast/*/*.py)
+	$(PY) tools/build_addon.py --blender-python $(BLENDER_PY)
+
+test: lint chromium blender-env node-tools addon
 	$(PY) -m pytest -q
 
 bench: $(STAMP)

@@ -5,8 +5,7 @@ Only this module moves arrays in and out of Blender, in bulk: ``keyframe_points.
 from 4.4 the F-curves of an ID live in the channelbag of its action slot (5.0 removed
 ``Action.fcurves``); before 4.4 they are ``action.fcurves``.
 
-The extension itself (manifest, operators, panels) is still to be built; this module is tested
-headless with the bpy wheel (``tests/blender/``).
+Tested headless with the bpy 4.5 and 5.0 wheels (``tests/blender/``).
 """
 
 from __future__ import annotations
@@ -74,3 +73,17 @@ def write_curve(fcurves, data_path: str, index: int, keys: dict) -> object:
     kp.foreach_set("handle_right_type", htype)
     fc.update()
     return fc
+
+
+def fcurves_for_action(id_data, action) -> list:
+    """Every F-curve of ``action`` (all slots on 4.4+; ``action.fcurves`` before)."""
+    if getattr(action, "slots", None) is None:  # Blender 4.2/4.3
+        return list(action.fcurves)
+    out = []
+    for layer in action.layers:
+        for strip in layer.strips:
+            for slot in action.slots:
+                bag = strip.channelbag(slot)
+                if bag is not None:
+                    out.extend(bag.fcurves)
+    return out

@@ -26,6 +26,15 @@ def user_dir() -> Path:
         return Path(bpy.utils.user_resource("DATAFILES", path="facecast", create=True))
 
 
+def assets_path() -> str | None:
+    """The character data: ``$FACECAST_ASSETS`` when set, else the packed CC0 face data the
+    extension zip bundles (``data/face.npz``), else the core's default (the ``anny`` wheel)."""
+    if os.environ.get("FACECAST_ASSETS"):
+        return None
+    packed = Path(__file__).with_name("data") / "face.npz"
+    return str(packed) if packed.is_file() else None
+
+
 def _settings(context):
     return context.scene.facecast
 
@@ -78,7 +87,7 @@ class FACECAST_OT_build_character(bpy.types.Operator):
 
         s = _settings(context)
         try:
-            desc = character_scene(FaceModel.load(), load_rig(s.rig))
+            desc = character_scene(FaceModel.load(assets_path()), load_rig(s.rig))
         except _core_errors() as e:
             return _report_error(self, e)
         body, arm = character.build_character(desc)
@@ -113,7 +122,7 @@ class FACECAST_OT_attach_board(bpy.types.Operator):
             rig = load_rig(s.rig)
             offsets = None
             n = len(ob.data.vertices)
-            a = load_assets()
+            a = load_assets(assets_path())
             if n in (len(a.vertices), len(a.body)):  # MakeHuman topology: add the CC0 shapes
                 index = slice(None) if n == len(a.vertices) else a.body
                 offsets = {}

@@ -10,6 +10,7 @@ import tempfile
 from pathlib import Path
 
 import bpy
+import numpy as np
 
 from . import character
 
@@ -18,17 +19,21 @@ CAMERA_TAG = "camera"
 LIGHT_TAG = "light"
 
 
-def engine_id(name: str) -> str:
-    """Blender's engine identifier for ``workbench``, ``eevee`` or ``cycles`` in this version."""
-    items = bpy.types.RenderSettings.bl_rna.properties["engine"].enum_items.keys()
+def set_engine(scene, name: str) -> str:
+    """Select ``workbench``, ``eevee`` or ``cycles`` under this version's identifier."""
     wanted = {
         "workbench": ["BLENDER_WORKBENCH"],
         "eevee": ["BLENDER_EEVEE_NEXT", "BLENDER_EEVEE"],  # 4.2–4.5, then 5.x
         "cycles": ["CYCLES"],
-    }[name]
+    }.get(name)
+    if wanted is None:
+        raise RuntimeError(f"unknown render engine {name!r} (workbench, eevee or cycles)")
     for w in wanted:
-        if w in items:
+        try:
+            scene.render.engine = w
             return w
+        except TypeError:  # not an engine of this Blender
+            continue
     raise RuntimeError(f"render engine {name} is not available in this Blender")
 
 
@@ -54,8 +59,9 @@ def frame_face(scene, body=None) -> None:
         light.rotation_euler = (0.9, 0.0, 0.5)
     z = 1.62
     if body is not None:
-        zs = [(body.matrix_world @ v.co).z for v in body.data.vertices[::50]]
-        z = max(zs) - 0.11
+        co = np.empty(len(body.data.vertices) * 3, np.float32)
+        body.data.vertices.foreach_get("co", co)
+        z = float(co[2::3].max()) + body.matrix_world.translation.z - 0.11
     cam.location = (0.0, -0.75, z + 0.02)
     cam.rotation_euler = (1.5708, 0.0, 0.0)
     cam.data.lens = 85
@@ -67,7 +73,7 @@ def frame_face(scene, body=None) -> None:
 
 def render_frames(scene, folder: Path, engine: str, size=(640, 480), frames=None) -> list[Path]:
     """Render ``frames`` (default: the scene range) as PNG into ``folder``; returns the files."""
-    scene.render.engine = engine_id(engine)
+    set_engine(scene, engine)
     scene.render.resolution_x, scene.render.resolution_y = size
     scene.render.resolution_percentage = 100
     scene.render.image_settings.file_format = "PNG"

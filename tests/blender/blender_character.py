@@ -15,7 +15,7 @@ import bpy
 root = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(root / "blender"))
 
-from facecast_blender import animate, character  # noqa: E402
+from facecast_blender import animate, bridge, character  # noqa: E402
 
 from facecast.anim.edit import combined_curves  # noqa: E402
 from facecast.character import FaceModel  # noqa: E402
@@ -49,17 +49,7 @@ board = {"x_axis": list(m.col[0][:3]), "z_axis": list(m.col[2][:3])}
 
 
 def fcurve_count(action, ob) -> int:
-    slots = getattr(action, "slots", None)
-    if slots is None:
-        return len(action.fcurves)
-    total = 0
-    for layer in action.layers:
-        for strip in layer.strips:
-            for slot in action.slots:
-                bag = strip.channelbag(slot)
-                if bag is not None:
-                    total += len(bag.fcurves)
-    return total
+    return len(bridge.fcurves_for_action(ob, action))
 
 
 before = {"fcurves": fcurve_count(capture, arm), "tracks": len(arm.animation_data.nla_tracks)}

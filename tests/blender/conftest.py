@@ -30,10 +30,11 @@ def blender(request):
     if not python.exists():
         pytest.skip(f"the bpy {request.param} wheel is not installed (make blender-env)")
 
-    def run(script: str, payload: dict, timeout: float = 600) -> dict:
+    def run(script: str, payload: dict, timeout: float = 600, env: dict | None = None) -> dict:
         proc = subprocess.run(
             [str(python), str(Path(__file__).with_name(script))],
             input=json.dumps(payload), capture_output=True, text=True, timeout=timeout,
+            env={**os.environ, **(env or {})},
         )  # fmt: skip
         if proc.returncode != 0:
             raise AssertionError(f"{script} failed:\n{proc.stderr[-3000:]}")

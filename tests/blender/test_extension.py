@@ -12,3 +12,28 @@ def test_register_unregister_twice_leaves_nothing_behind(blender):
         assert after["types"] == before["types"] == []
         assert not after["scene_prop"] and not after["timers"] and after["runtime"] == []
         assert after["load_pre"] == before["load_pre"]
+
+
+def test_the_extension_zip_installs_and_brings_its_own_core(blender, tmp_path):
+    """What a user does: install dist/facecast_blender-<version>.zip (``make addon``) into a
+    clean Blender user folder; it enables, runs on its bundled wheels and packed face data."""
+    import tomllib
+
+    from tests.conftest import ROOT
+
+    version = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["version"]
+    zip_path = ROOT / "dist" / f"facecast_blender-{version}.zip"
+    if not zip_path.exists():
+        import pytest
+
+        pytest.skip("the extension zip is not built (make addon)")
+    out = blender(
+        "blender_install.py",
+        {"zip": str(zip_path)},
+        env={"BLENDER_USER_RESOURCES": str(tmp_path / "user")},
+    )
+    assert out["installed"] == ["FINISHED"] and out["enabled"]
+    assert {"build_character", "live_start", "render"} <= set(out["operators"])
+    assert out["shape_keys"] == 40 and out["assets"] == "packed"
+    assert out["core_from"].startswith(str(tmp_path / "user"))  # the bundled wheel, not ours
+    assert out["after_disable"] is False

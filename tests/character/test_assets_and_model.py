@@ -122,3 +122,21 @@ def test_missing_assets_say_how_to_install(tmp_path, monkeypatch):
     with pytest.raises(AssetsMissing) as e:
         find_assets()
     assert INSTALL_HINT == "pip install --no-deps anny==0.6.2" and INSTALL_HINT in str(e.value)
+
+
+def test_packed_face_data_loads_as_the_original(model, tmp_path, monkeypatch):
+    from facecast.character.assets import pack_assets
+
+    path = pack_assets(tmp_path / "face.npz")
+    packed = load_assets(path)
+    assert packed.source.kind == "packed" and packed.source.files() == [path]
+    np.testing.assert_array_equal(packed.vertices, model.assets.vertices)
+    np.testing.assert_array_equal(packed.deltas, model.assets.deltas)
+    assert packed.shape_names == model.assets.shape_names
+    monkeypatch.setenv("FACECAST_ASSETS", str(path))  # also as the environment's data
+    assert load_assets().source.kind == "packed"
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"not a zip")
+    with pytest.raises(AssetsMissing, match="not a packed face file") as e:
+        load_assets(bad)
+    assert e.value.file == str(bad)

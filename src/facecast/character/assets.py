@@ -55,7 +55,7 @@ class AssetsMissing(FacecastError):
 class AssetSource:
     """Where the data files are."""
 
-    kind: str  # "anny", "folder"
+    kind: str  # "anny", "folder", "packed" (a face .npz written by pack_assets)
     root: Path
     base_obj: Path
     vertex_groups: Path
@@ -66,6 +66,8 @@ class AssetSource:
 
     def files(self) -> list[Path]:
         """Every file the cache depends on."""
+        if self.kind == "packed":
+            return [self.root]
         out = [self.base_obj, self.vertex_groups]
         out += sorted(self.units_dir.rglob("*.target*")) + sorted(
             self.faceunits_dir.glob("*.target")
@@ -343,6 +345,9 @@ def load_assets(
     cache : path, optional
         Cache folder (default: :func:`cache_dir`).
     """
+    given = path or os.environ.get("FACECAST_ASSETS")
+    if given and str(given).endswith(".npz"):
+        return _load_packed(Path(given))
     src = find_assets(path)
     ethnic = dict(ethnic or DEFAULT_ETHNIC)
     folder = Path(cache) if cache is not None else cache_dir()
@@ -360,6 +365,10 @@ def load_assets(
         tmp = file.with_name(file.name + f".{os.getpid()}.tmp.npz")
         np.savez_compressed(tmp, **data)
         os.replace(tmp, file)
+    return _assets(data, src, file, {"ethnic": ethnic, "licences": LICENCES})
+
+
+def _assets(data: dict, src: AssetSource, file: Path, info: dict) -> FaceAssets:
     return FaceAssets(
         vertices=data["vertices"],
         faces=data["faces"],
@@ -375,5 +384,29 @@ def load_assets(
         head_weights=data["head_weights"],
         source=src,
         cache=file,
-        info={"ethnic": ethnic, "licences": LICENCES},
+        info=info,
     )
+
+
+def _load_packed(file: Path) -> FaceAssets:
+    try:
+        with np.load(file, allow_pickle=False) as z:
+            data = {k: z[k] for k in z.files}
+    except (OSError, ValueError) as e:
+        raise AssetsMissing(f"not a packed face file: {e}", file=str(file)) from e
+    missing = {"vertices", "faces", "shape_names", "deltas"} - set(data)
+    if missing:
+        raise AssetsMissing(
+            f"not a packed face file (no {', '.join(sorted(missing))})", file=str(file)
+        )
+    src = AssetSource("packed", file, file, file, file.parent, file.parent, None, None)
+    return _assets(data, src, file, {"packed": True, "licences": LICENCES})
+
+
+def pack_assets(output: str | os.PathLike, path: str | os.PathLike | None = None) -> Path:
+    """Write the converted face data as one ``.npz`` (CC0) that :func:`load_assets` accepts as
+    ``path`` — what the Blender extension bundles instead of the whole MakeHuman data."""
+    from facecast.textfiles import write_atomic
+
+    a = load_assets(path)
+    return write_atomic(Path(output), a.cache.read_bytes())

@@ -39,7 +39,7 @@ def info(
         "face_region_vertices": len(m.region),
         "face_units": kinds.count("face-unit"),
         "expression_units": kinds.count("expression-unit"),
-        "expression_unit_variants": a.info["ethnic"],
+        "expression_unit_variants": a.info.get("ethnic", "as packed"),
         "units": "metres, Z up (MakeHuman decimetres, Y up, converted as 0.1 · (x, −z, y))",
         "licences": a.info["licences"],
     }
@@ -55,3 +55,18 @@ def info(
             ", ".join(f"{a}: {b}" for a, b in v.items()) if isinstance(v, dict) else str(v),
         )
     Console().print(t)
+
+
+@assets_app.command("pack")
+def pack(
+    output: str = typer.Option(..., "-o", "--output", help="The .npz to write."),
+    assets: str = typer.Option(
+        None, "--assets", help="MPFB2/MakeHuman data folder (default: anny wheel)."
+    ),
+) -> None:
+    """Write the converted face data (CC0) as one .npz, usable as --assets / FACECAST_ASSETS
+    (the Blender extension bundles it)."""
+    from facecast.character.assets import pack_assets
+
+    path = pack_assets(output, assets)
+    Console(stderr=True).print(f"packed face data -> {path} ({path.stat().st_size:,} bytes)")

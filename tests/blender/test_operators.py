@@ -1,0 +1,33 @@
+"""The extension's operators end to end, headless, on Blender 4.5 and 5.0: the animator's path
+from building the character to a rendered video, with a real tracker stream on loopback."""
+
+import pytest
+
+
+@pytest.fixture(scope="module")
+def assets():
+    from facecast.character import load_assets
+
+    try:
+        load_assets()
+    except Exception as e:  # installed by make; skip cleanly without the data
+        pytest.skip(str(e))
+
+
+def test_capture_edit_store_and_render_through_the_operators(blender, assets, tmp_path):
+    out = blender("blender_operators.py", {"dir": str(tmp_path)})
+    assert out["built"]["shape_keys"] == 40  # Basis + the 39 shapes the panel drives
+    assert out["preview"]["status"] == "live" and out["preview"]["moved"] > 0.01
+    # every frame of the 817-frame performance recorded, baked at 30 fps and put on the board
+    assert out["recorded_frames"] == 817 and out["take"]["frames"] == 817
+    assert out["take"]["capture_fcurves"] == 39 and out["take"]["blend_type"] == "ADD"
+    assert out["take"]["edit_action"].endswith(" edit") and out["take"]["frame_end"] > 300
+    assert out["simplified_keys"] < out["take"]["capture_keys"] / 5
+    assert out["clips"] == ["six emotions"]
+    assert out["insert"]["after"] != out["insert"]["before"]
+    assert out["row"] and out["row"][0]["control"] == "PJaw" and out["row"][0]["offset"][2] > 0
+    changed = out["punch_in"]["changed_frames"]
+    assert out["punch_in"]["same_path"] and changed
+    assert min(changed) >= 40 - 4 and max(changed) <= 80 + 4  # the range and its blends only
+    assert out["punch_in"]["brows_unchanged"]  # region "mouth" only
+    assert out["render"]["size"] > 1000
