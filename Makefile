@@ -52,6 +52,7 @@ $(BLENDER_STAMP): pyproject.toml
 	$(BLENDER_PY) -m pip install --quiet "bpy==4.5.*"
 	$(BLENDER_PY) -m pip install --quiet $(BLENDER_EXTRAS)
 	$(BLENDER_PY) -m pip install --quiet --no-deps anny==0.6.2
+	echo "$(CURDIR)/blender" > "$$($(BLENDER_PY) -c 'import sysconfig; print(sysconfig.get_path("purelib"))')/facecast-blender.pth"
 	touch $(BLENDER_STAMP)
 
 $(BLENDER5_STAMP): pyproject.toml
@@ -59,6 +60,7 @@ $(BLENDER5_STAMP): pyproject.toml
 	$(BLENDER5_PY) -m pip install --quiet "bpy==5.0.*"
 	$(BLENDER5_PY) -m pip install --quiet $(BLENDER_EXTRAS)
 	$(BLENDER5_PY) -m pip install --quiet --no-deps anny==0.6.2
+	echo "$(CURDIR)/blender" > "$$($(BLENDER5_PY) -c 'import sysconfig; print(sysconfig.get_path("purelib"))')/facecast-blender.pth"
 	touch $(BLENDER5_STAMP)
 
 # The Khronos glTF validator (npm), for the .glb export tests.

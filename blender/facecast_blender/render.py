@@ -61,8 +61,8 @@ def frame_face(scene, body=None) -> None:
     if body is not None:
         co = np.empty(len(body.data.vertices) * 3, np.float32)
         body.data.vertices.foreach_get("co", co)
-        z = float(co[2::3].max()) + body.matrix_world.translation.z - 0.11
-    cam.location = (0.0, -0.75, z + 0.02)
+        z = float(co[2::3].max()) + body.matrix_world.translation.z - 0.14
+    cam.location = (0.0, -1.0, z)
     cam.rotation_euler = (1.5708, 0.0, 0.0)
     cam.data.lens = 85
     scene.camera = cam

@@ -41,4 +41,5 @@ def blender(request):
         return json.loads(proc.stdout.strip().splitlines()[-1])
 
     run.version = request.param
+    run.python = python
     return run

@@ -10,6 +10,7 @@ import typer
 from facecast import __version__
 from facecast.cli import (
     authoring,
+    blender,
     capture,
     character,
     demo,
@@ -54,6 +55,7 @@ edit.register(app)
 mapping.register(app)
 evaluation.register(app)
 character.register(app)
+blender.register(app)
 demo.register(app)
 
 

@@ -1,0 +1,92 @@
+"""Headless jobs for ``facecast blend`` and ``facecast render`` (run under the bpy wheel).
+
+``python -m facecast_blender.headless`` reads a JSON job on stdin — ``{"take", "blend",
+"render", "engine", "size", "side_video", "assets"}`` — builds the character with its face board,
+puts the take on it (capture layer + edit layer) and writes the ``.blend`` and/or the video. It
+prints one JSON line with what it wrote, or one line ``error: …`` and exits 1.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+import bpy
+
+from . import animate, character, render
+
+
+def run(job: dict) -> dict:
+    from facecast.anim.edit import combined_curves
+    from facecast.character import FaceModel
+    from facecast.character.scene import character_scene
+    from facecast.rig.model import load_rig
+    from facecast.takes import load_take
+
+    take = load_take(job["take"])
+    if take.curves is None:
+        raise ValueError(f"{job['take']}: the take has no curves yet: run facecast bake first")
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    rig = load_rig(take.curves.meta.get("rig", "mhx-panel"))
+    desc = character_scene(FaceModel.load(job.get("assets")), rig)
+    body, arm = character.build_character(desc)
+    curves = combined_curves(take)
+    name = Path(job["take"]).stem
+    animate.load_take(arm, curves, desc.targets, name)
+    scene = bpy.context.scene
+    scene.render.fps = round(take.curves.fps)
+    scene.frame_start = 0
+    scene.frame_end = int(max((c.x[-1] for c in curves.values() if len(c)), default=0))
+    render.frame_face(scene, body)
+    out: dict = {"frames": scene.frame_end - scene.frame_start + 1, "fps": scene.render.fps}
+    if job.get("blend"):
+        path = Path(job["blend"])
+        if not path.parent.is_dir():
+            raise ValueError(f"{path}: the output folder does not exist")
+        part = path.with_name(f".{path.name}.part.blend")
+        bpy.ops.wm.save_as_mainfile(filepath=str(part), check_existing=False, compress=True)
+        part.replace(path)
+        out["blend"] = str(path)
+    if job.get("render"):
+        size = tuple(job.get("size") or (640, 480))
+        t = time.perf_counter()
+        video = render.render_video(
+            scene, job["render"], job.get("engine", "workbench"), size, job.get("side_video")
+        )
+        out.update(video=str(video), render_s=time.perf_counter() - t)
+    if job.get("still"):  # one frame as PNG (the README's picture)
+        size = tuple(job.get("size") or (640, 480))
+        render.set_engine(scene, job.get("engine", "workbench"))
+        scene.render.resolution_x, scene.render.resolution_y = size
+        scene.render.image_settings.file_format = "PNG"
+        scene.frame_set(int(job.get("still_frame", scene.frame_end // 2)))
+        scene.render.filepath = job["still"]
+        bpy.ops.render.render(write_still=True)
+        out["still"] = job["still"]
+    if job.get("frames_only"):  # render speed: N frames, no video (benchmarks)
+        import tempfile
+
+        size = tuple(job.get("size") or (640, 480))
+        n = int(job["frames_only"])
+        with tempfile.TemporaryDirectory() as tmp:
+            render.render_frames(scene, Path(tmp), job.get("engine", "workbench"), size, range(1))
+            t = time.perf_counter()  # the first frame (shader compilation, BVH) is not timed
+            render.render_frames(scene, Path(tmp), job.get("engine", "workbench"), size, range(n))
+            out.update(render_frames=n, render_s=time.perf_counter() - t)
+    return out
+
+
+def main() -> int:
+    try:
+        result = run(json.load(sys.stdin))
+    except Exception as e:  # one clear line for the CLI; the job writes nothing half-way
+        print(f"error: {e}")
+        return 1
+    print(json.dumps(result))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,74 @@
+"""``facecast blend`` and ``facecast render``: a take in Blender, through the bpy wheel."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import typer
+from rich.console import Console
+
+from facecast.errors import FacecastError
+
+
+def register(app: typer.Typer) -> None:
+    app.command("blend")(blend)
+    app.command("render")(render)
+
+
+def _take(take: Path) -> str:
+    if not take.exists():
+        raise FacecastError("no such take", file=str(take))
+    return str(take.resolve())
+
+
+def blend(
+    take: Path = typer.Argument(..., help="A baked take (.fctake)."),
+    output: Path = typer.Option(..., "-o", "--output", help="The .blend to write."),
+    assets: str = typer.Option(None, "--assets", help="MakeHuman data folder or packed .npz."),
+) -> None:
+    """Write a Blender scene: the character, its face board and the take as its action."""
+    if output.suffix != ".blend":
+        raise FacecastError("the output must end in .blend", file=str(output))
+    from facecast.blenderjob import run_job
+
+    r = run_job({"take": _take(take), "blend": str(output.resolve()), "assets": assets})
+    Console(stderr=True).print(f"{r['frames']} frames at {r['fps']} fps -> {r['blend']}")
+
+
+def render(
+    take: Path = typer.Argument(..., help="A baked take (.fctake)."),
+    output: Path = typer.Option(..., "-o", "--output", help="The .mp4 to write."),
+    engine: str = typer.Option("workbench", "--engine", help="workbench, eevee or cycles."),
+    size: str = typer.Option("640x480", "--size", help="Width x height in pixels."),
+    side_video: Path = typer.Option(
+        None, "--side-video", help="The performer's video, shown on the left."
+    ),
+    assets: str = typer.Option(None, "--assets", help="MakeHuman data folder or packed .npz."),
+) -> None:
+    """Render the take on the character to a video (frames by Blender, encoded by ffmpeg)."""
+    m = re.fullmatch(r"(\d+)x(\d+)", size)
+    if not m or min(int(m[1]), int(m[2])) < 16:
+        raise FacecastError(f"--size must be WIDTHxHEIGHT, e.g. 640x480 (not {size!r})")
+    if engine not in ("workbench", "eevee", "cycles"):
+        raise FacecastError(f"--engine must be workbench, eevee or cycles (not {engine!r})")
+    if output.suffix != ".mp4":
+        raise FacecastError("the output must end in .mp4", file=str(output))
+    if side_video is not None and not side_video.exists():
+        raise FacecastError("no such video", file=str(side_video))
+    from facecast.blenderjob import run_job
+
+    job = {
+        "take": _take(take),
+        "render": str(output.resolve()),
+        "engine": engine,
+        "size": [int(m[1]), int(m[2])],
+        "side_video": str(side_video.resolve()) if side_video else None,
+        "assets": assets,
+    }
+    r = run_job(job)
+    fps = r["frames"] / r["render_s"] if r["render_s"] else 0.0
+    Console(stderr=True).print(
+        f"{r['frames']} frames ({engine}, {size}) in {r['render_s']:.1f} s ({fps:.1f} frames/s) "
+        f"-> {r['video']}"
+    )

@@ -1,0 +1,83 @@
+"""``facecast blend`` and ``facecast render`` through the bpy wheels (4.5 and 5.0)."""
+
+import json
+import subprocess
+
+import pytest
+
+from facecast.anim.ops import bake_take
+from facecast.demo.performance import six_emotions
+from facecast.takes import Take
+
+
+@pytest.fixture(scope="module")
+def short_take(tmp_path_factory):
+    from facecast.character import load_assets
+
+    try:
+        load_assets()
+    except Exception as e:  # installed by make; skip cleanly without the data
+        pytest.skip(str(e))
+    path = tmp_path_factory.mktemp("cli") / "short.fctake"
+    batch, _ = six_emotions(onset=0.1, apex=0.1, offset=0.1, gap=0.1)
+    Take.from_frames(batch).save(path)
+    bake_take(path, 30.0, "paper")
+    return path
+
+
+def _cli(blender, *args):
+    import os
+    import sys
+
+    env = {**os.environ, "FACECAST_BLENDER_PYTHON": str(blender.python)}
+    return subprocess.run(
+        [sys.executable, "-m", "facecast", *args], capture_output=True, text=True, env=env
+    )
+
+
+def test_blend_writes_a_scene_that_reopens_with_the_take(blender, short_take, tmp_path):
+    out = tmp_path / "scene.blend"
+    proc = _cli(blender, "blend", str(short_take), "-o", str(out))
+    assert proc.returncode == 0, proc.stderr
+    assert out.stat().st_size > 100_000 and not list(tmp_path.glob(".*part*"))
+    check = (
+        f"import bpy, json; bpy.ops.wm.open_mainfile(filepath={str(out)!r}); "
+        "arm = [o for o in bpy.data.objects if o.get('facecast') == 'face-board'][0]; "
+        "t = arm.animation_data.nla_tracks['facecast capture']; "
+        "print(json.dumps({'strips': len(t.strips), 'end': bpy.context.scene.frame_end, "
+        "'fps': bpy.context.scene.render.fps}))"
+    )
+    res = subprocess.run([str(blender.python), "-c", check], capture_output=True, text=True)
+    info = json.loads(res.stdout.strip().splitlines()[-1])
+    assert info["strips"] == 1 and info["fps"] == 30 and info["end"] > 60
+
+
+def test_render_writes_an_mp4(blender, short_take, tmp_path):
+    out = tmp_path / "take.mp4"
+    proc = _cli(blender, "render", str(short_take), "-o", str(out), "--size", "96x72")
+    assert proc.returncode == 0, proc.stderr
+    assert out.read_bytes()[4:8] == b"ftyp"  # an MP4 container
+    assert "frames/s" in proc.stderr
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["render", "{take}", "-o", "{tmp}/x.avi"], "must end in .mp4"),
+        (["render", "{take}", "-o", "{tmp}/x.mp4", "--size", "big"], "--size must be"),
+        (["render", "{take}", "-o", "{tmp}/x.mp4", "--engine", "povray"], "--engine must be"),
+        (["blend", "{tmp}/missing.fctake", "-o", "{tmp}/x.blend"], "no such take"),
+        (["blend", "{raw}", "-o", "{tmp}/x.blend"], "no curves yet"),
+        (["blend", "{take}", "-o", "{tmp}/nowhere/x.blend"], "output folder does not exist"),
+    ],
+)
+def test_bad_input_is_one_line_and_writes_nothing(blender, short_take, tmp_path, args, message):
+    raw = tmp_path / "raw.fctake"
+    batch, _ = six_emotions(onset=0.1, apex=0.1, offset=0.1, gap=0.1)
+    Take.from_frames(batch).save(raw)
+    fill = {"take": str(short_take), "tmp": str(tmp_path), "raw": str(raw)}
+    proc = _cli(blender, *[a.format(**fill) for a in args])
+    assert proc.returncode == 1
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0] and "Traceback" not in proc.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["raw.fctake"]
