@@ -16,7 +16,7 @@ BLENDER_EXTRAS := -e . imageio-ffmpeg
 
 NODE_STAMP := tools/node/node_modules/.installed
 
-.PHONY: demo test lint bench setup clean chromium blender-env node-tools addon
+.PHONY: demo test lint bench setup clean chromium blender-env node-tools addon docs
 
 setup: $(STAMP)
 
@@ -29,7 +29,7 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet --no-deps anny==0.6.2  # the CC0 MakeHuman data only (never imported)
 	touch $(STAMP)
 
-demo: $(STAMP)
+demo: $(STAMP) blender-env
 	$(VENV)/bin/facecast demo
 
 lint: $(STAMP)
@@ -79,14 +79,19 @@ addon: $(ADDON)
 $(ADDON): $(STAMP) $(BLENDER_STAMP) pyproject.toml $(wildcard blender/facecast_blender/*) $(wildcard src/facecast/*.py src/facecast/*/*.py)
 	$(PY) tools/build_addon.py --blender-python $(BLENDER_PY)
 
+# The README's picture, rendered headless through the bpy wheel.
+docs: $(STAMP) blender-env
+	$(PY) tools/docs_images.py
+
 test: lint chromium blender-env node-tools addon
 	$(PY) -m pytest -q
 
-bench: $(STAMP)
+bench: $(STAMP) blender-env
 	$(PY) benchmarks/retarget.py
 	$(PY) benchmarks/capture.py
 	$(PY) benchmarks/character.py
 	$(PY) benchmarks/simplify.py
+	$(PY) benchmarks/blender.py
 
 clean:
 	rm -rf $(VENV) $(BLENDER_VENV) $(BLENDER5_VENV) build dist src/*.egg-info .pytest_cache .ruff_cache

@@ -163,3 +163,9 @@ def test_demo_writes_outputs_and_prints_the_emotions(tmp_path):
     assert len(rows) > 600
     perf = (tmp_path / "demo" / "performance_arkit52.csv").read_text().splitlines()
     assert perf[0].startswith("time,tracked,browDownLeft")
+    from tests.conftest import ROOT
+
+    if (ROOT / ".venv-blender" / "bin" / "python").exists():  # make sets it up: the Blender step
+        assert (tmp_path / "demo" / "take.blend").stat().st_size > 100_000
+        assert (tmp_path / "demo" / "take.mp4").read_bytes()[4:8] == b"ftyp"
+        assert "Blender" in r.stdout

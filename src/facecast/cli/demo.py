@@ -68,6 +68,32 @@ def demo(
         con.print(f"  J({pair}) mean {mean:.3f}  [{low:.3f}, {high:.3f}]")
     con.print(f"survey for LimeSurvey: {study.survey}")
     con.print(f"report:                {study.report}")
+    _blender(con, Path(a["simplified"]), out)
+
+
+def _blender(con: Console, take: Path, out: Path) -> None:
+    """The take in Blender: a .blend and a rendered video, through the bpy wheel."""
+    from facecast.blenderjob import run_job
+    from facecast.errors import FacecastError
+
+    try:
+        r = run_job(
+            {
+                "take": str(take.resolve()),
+                "blend": str((out / "take.blend").resolve()),
+                "render": str((out / "take.mp4").resolve()),
+                "engine": "workbench",
+                "size": [320, 240],
+            }
+        )
+    except FacecastError as e:  # no bpy here (make blender-env): everything else still ran
+        con.print(f"\n[yellow]Blender step skipped[/yellow]: {e}")
+        return
+    con.print(
+        f"\n[bold]Blender[/bold] (bpy wheel): scene with the character, its face board and the "
+        f"take -> {r['blend']}\nrendered with Workbench at 320×240, {r['frames']} frames in "
+        f"{r['render_s']:.0f} s -> {r['video']}"
+    )
 
 
 def _mapping_errors(con: Console) -> None:

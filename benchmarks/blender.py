@@ -1,0 +1,106 @@
+"""Blender benchmark: bulk baking of a take into the face board's action, against per-frame
+``keyframe_insert`` in the same run, and render speed per engine — through the bpy wheels.
+
+Bulk: 10 minutes at 60 fps of the 39 ``mhx-panel`` channels (1.4 M keys) written by the
+extension (``keyframe_points.add`` + ``foreach_set``). Baseline: the same channels keyed with
+``keyframe_insert`` frame by frame, as the paper's add-on recorded; over the first minute only
+(its cost per key grows with the curve's length, so the 10-minute figure extrapolated from it is a
+lower bound), next to the bulk path on the same minute. Render: frames/s at 640×480 of the
+character with a take, for Workbench, EEVEE and Cycles (16 samples, CPU), the first frame
+(shader compilation) not timed.
+
+Targets (issue 6): 10 minutes at 60 fps into the action ≤ 3 s, ≥ 50× faster than keyframe_insert.
+Usage: ``python benchmarks/blender.py [--write-readme] [--render-frames N]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from common import ROOT, write_readme_block
+
+VERSIONS = {"4.5": ROOT / ".venv-blender/bin/python", "5.0": ROOT / ".venv-blender5/bin/python"}
+BULK = ROOT / "tests/blender/blender_bulk.py"
+
+
+def bulk(python: Path, minutes: float, insert_frames: int) -> dict:
+    payload = json.dumps({"minutes": minutes, "fps": 60, "insert_frames": insert_frames})
+    proc = subprocess.run([str(python), str(BULK)], input=payload, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise SystemExit(proc.stderr[-2000:])
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def render_speed(python: Path, take: Path, engine: str, frames: int) -> float:
+    job = {"take": str(take), "frames_only": frames, "engine": engine, "size": [640, 480]}
+    proc = subprocess.run(
+        [str(python), "-m", "facecast_blender.headless"],
+        input=json.dumps(job), capture_output=True, text=True,
+    )  # fmt: skip
+    last = proc.stdout.strip().splitlines()[-1] if proc.stdout.strip() else proc.stderr[-500:]
+    if not last.startswith("{"):
+        raise SystemExit(f"render {engine} failed: {last}")
+    r = json.loads(last)
+    return r["render_frames"] / r["render_s"]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--write-readme", action="store_true")
+    ap.add_argument("--render-frames", type=int, default=10)
+    args = ap.parse_args()
+    from facecast.anim.ops import bake_take
+    from facecast.demo.performance import six_emotions
+    from facecast.takes import Take
+
+    lines = [
+        "| Blender | 10 min × 60 fps into the action (1.4 M keys) | keyframe_insert, first minute "
+        "| bulk, same minute | ratio, same minute | ratio, 10 min (lower bound) |",
+        "|---|---|---|---|---|---|",
+    ]
+    renders = []
+    with tempfile.TemporaryDirectory() as tmp:
+        take = Path(tmp) / "demo.fctake"
+        Take.from_frames(six_emotions()[0]).save(take)
+        bake_take(take, 30.0, "paper")
+        for version, python in VERSIONS.items():
+            if not python.exists():
+                lines.append(f"| {version} | not installed (make blender-env) | | | | |")
+                continue
+            long = bulk(python, 10, 0)
+            minute = bulk(python, 1, 3600)
+            per_key = minute["insert_s"] / minute["insert_keys"]
+            same = minute["insert_s"] / minute["bulk_s"]
+            lower = per_key * long["keys"] / long["bulk_s"]
+            lines.append(
+                f"| {version} | {long['bulk_s']:.2f} s | {minute['insert_s']:.1f} s "
+                f"({minute['insert_keys']:,} keys) | {minute['bulk_s']:.3f} s | {same:.0f}× "
+                f"| ≥ {lower:.0f}× |"
+            )
+            row = [version]
+            for engine in ("workbench", "eevee", "cycles"):
+                n = args.render_frames if engine == "workbench" else max(2, args.render_frames // 5)
+                row.append(f"{render_speed(python, take, engine, n):.2f}")
+            renders.append(row)
+    lines += [
+        "",
+        "Render speed at 640×480 (frames/s, the character with the demo take, CPU, 2 cores; "
+        "Cycles at 16 samples):",
+        "",
+        "| Blender | Workbench | EEVEE | Cycles |",
+        "|---|---|---|---|",
+    ]
+    lines += [f"| {' | '.join(r)} |" for r in renders]
+    print("\n".join(lines))
+    if args.write_readme:
+        write_readme_block("blender", lines)
+
+
+if __name__ == "__main__":
+    main()
