@@ -79,8 +79,13 @@ addon: $(ADDON)
 $(ADDON): $(STAMP) $(BLENDER_STAMP) pyproject.toml $(wildcard blender/facecast_blender/*) $(wildcard src/facecast/*.py src/facecast/*/*.py)
 	$(PY) tools/build_addon.py --blender-python $(BLENDER_PY)
 
-# The README's picture, rendered headless through the bpy wheel.
+# The README's pictures: a frame rendered headless through the bpy wheel, and the panels drawn
+# by a GUI Blender under Xvfb (Debian's blender, xvfb and xdotool, installed as root).
 docs: $(STAMP) blender-env
+	@command -v blender >/dev/null && command -v Xvfb >/dev/null && command -v xdotool >/dev/null || { \
+		if [ "$$(id -u)" = 0 ]; then \
+			apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq blender xvfb xdotool >/dev/null; \
+		else echo "make docs needs blender, xvfb and xdotool (apt) to draw the panels"; exit 1; fi; }
 	$(PY) tools/docs_images.py
 
 test: lint chromium blender-env node-tools addon

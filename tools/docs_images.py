@@ -1,11 +1,14 @@
 """Render the README's pictures headless through the bpy wheel (``make docs``).
 
 ``docs/render-frame.png``: the character with its face board driven by the demo take (paper
-mapping), at the apex of happiness, Workbench, 640×480.
+mapping), at the apex of happiness, Workbench, 640×480, through the bpy wheel.
+``docs/panel.png``: the extension's sidebar panels (``tools/panel_screenshot.py``, a GUI Blender
+under Xvfb).
 """
 
 from __future__ import annotations
 
+import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -28,7 +31,9 @@ def main() -> None:
         bake_take(take, 30.0, "paper")
         out = ROOT / "docs" / "render-frame.png"
         run_job({"take": str(take), "still": str(out), "still_frame": frame, "size": [640, 480]})
-    print(f"{out.relative_to(ROOT)} (frame {frame}, happiness apex)", file=sys.stderr)
+        print(f"{out.relative_to(ROOT)} (frame {frame}, happiness apex)", file=sys.stderr)
+        shot = ROOT / "tools" / "panel_screenshot.py"
+        subprocess.run([sys.executable, str(shot), "--take", str(take)], check=True)
 
 
 if __name__ == "__main__":

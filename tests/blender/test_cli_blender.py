@@ -58,6 +58,24 @@ def test_render_writes_an_mp4(blender, short_take, tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert out.read_bytes()[4:8] == b"ftyp"  # an MP4 container
     assert "frames/s" in proc.stderr
+    # beside the performer's video (here: the first render): twice as wide, same height
+    side = tmp_path / "side.mp4"
+    proc = _cli(blender, "render", str(short_take), "-o", str(side), "--size", "96x72",
+                "--side-video", str(out))  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert _size(blender, side) == [192, 72] and _size(blender, out) == [96, 72]
+
+
+def _size(blender, video):
+    """Frame size of a video, read by imageio-ffmpeg in the Blender environment."""
+    code = (
+        "import imageio_ffmpeg, json, sys; r = imageio_ffmpeg.read_frames(sys.argv[1]); "
+        "print(json.dumps(next(r)['size'])); r.close()"
+    )
+    res = subprocess.run(
+        [str(blender.python), "-c", code, str(video)], capture_output=True, text=True
+    )
+    return json.loads(res.stdout.strip().splitlines()[-1])
 
 
 @pytest.mark.parametrize(

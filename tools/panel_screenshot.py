@@ -1,0 +1,74 @@
+"""Screenshot of the extension's sidebar panels, for the README (``make docs``).
+
+The bpy wheel has no window system, so this uses a GUI Blender under Xvfb: Debian's ``blender``
+package (3.4, the only one these machines can install; the panels' code is the same), with numpy,
+the core and the extension taken from ``.venv-blender``. The facecast tab is clicked with xdotool;
+the sidebar is cropped into ``docs/panel.png``.
+
+Usage: ``python tools/panel_screenshot.py --take TAKE.fctake``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SIZE = (1400, 1500)
+CROP_X0 = 925  # the sidebar and its tabs
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--take", required=True)
+    ap.add_argument("--out", type=Path, default=ROOT / "docs" / "panel.png")
+    args = ap.parse_args()
+    for tool in ("blender", "Xvfb", "xdotool"):
+        if shutil.which(tool) is None:
+            sys.exit(f"{tool} is not installed (make docs installs blender, xvfb and xdotool)")
+    venv = ROOT / ".venv-blender" / "bin" / "python"
+    site = subprocess.run(
+        [str(venv), "-c", "import sysconfig; print(sysconfig.get_path('purelib'))"],
+        capture_output=True, text=True, check=True,
+    ).stdout.strip()  # fmt: skip
+    display = ":93"
+    xvfb = subprocess.Popen(["Xvfb", display, "-screen", "0", f"{SIZE[0]}x{SIZE[1]}x24"])
+    env = {**os.environ, "DISPLAY": display}
+    try:
+        time.sleep(1.0)
+        with tempfile.TemporaryDirectory() as tmp:
+            shot = Path(tmp) / "screen.png"
+            log = Path(tmp) / "blender.log"
+            script = ROOT / "tools" / "blender_gui" / "panel_scene.py"
+            with log.open("w") as fh:
+                proc = subprocess.Popen(
+                    ["blender", "--factory-startup", "--python", str(script), "--",
+                     site, str(shot), str(Path(args.take).resolve()), "6"],
+                    stdout=fh, stderr=subprocess.STDOUT, env=env,
+                )  # fmt: skip
+            deadline = time.time() + 60
+            while "READY" not in log.read_text() and time.time() < deadline:
+                time.sleep(0.2)
+            time.sleep(0.5)
+            # the sidebar's tabs: "facecast" is the fourth, below Item, Tool and View
+            subprocess.run(["xdotool", "mousemove", "1143", "250", "click", "1"], env=env)
+            proc.wait(timeout=60)
+            if not shot.exists():
+                sys.exit(f"no screenshot; Blender said:\n{log.read_text()[-2000:]}")
+            from PIL import Image
+
+            im = Image.open(shot)
+            im.crop((CROP_X0, 85, 1150, 1370)).save(args.out, optimize=True)
+    finally:
+        xvfb.terminate()
+    print(f"{args.out.relative_to(ROOT)}", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
