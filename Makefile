@@ -76,7 +76,7 @@ ADDON := dist/facecast_blender-$(shell sed -n 's/^version = "\(.*\)"/\1/p' pypro
 
 addon: $(ADDON)
 
-$(ADDON): $(STAMP) $(BLENDER_STAMP) pyproject.toml $(wildcard blender/facecast_blender/*) $(wildcard src/facecast/*.py src/facecast/*/*.py)
+$(ADDON): $(STAMP) $(BLENDER_STAMP) pyproject.toml $(wildcard blender/facecast_blender/*) $(shell find src/facecast -name "*.py" -o -name "*.json")
 	$(PY) tools/build_addon.py --blender-python $(BLENDER_PY)
 
 # The README's pictures: a frame rendered headless through the bpy wheel, and the panels drawn

@@ -102,3 +102,16 @@ def test_recording_errors_are_clear(tmp_path):
     finally:
         session.stop()
     assert not (tmp_path / "t.fctake").exists()
+
+
+def test_stop_saves_a_recording_in_progress(tmp_path):
+    session = LiveSession("livelinkface", port=0).start()
+    session.start_recording(tmp_path / "t.fctake")
+    _send(session.receiver.port, [_frame(0.2)] * 5)
+    _wait(session, 5)
+    session.stop()
+    assert not session.recording and len(load_take(tmp_path / "t.fctake").frames) == 5
+    empty = LiveSession("livelinkface", port=0).start()
+    empty.start_recording(tmp_path / "u.fctake")
+    empty.stop()  # nothing arrived: no take, no error, no journal left
+    assert not empty.recording and not list(tmp_path.glob("u.fctake*"))

@@ -30,9 +30,10 @@ def setup():
     s = bpy.context.scene.facecast
     s.port = 0  # go live for real: the demo performance streams as Live Link Face on loopback
     bpy.ops.facecast.live_start()
+    from facecast_blender import runtime
+
     from facecast.demo.performance import six_emotions
     from facecast.sources.send import send_frames
-    from facecast_blender import runtime
 
     port = runtime.session().receiver.port
     batch, _ = six_emotions()

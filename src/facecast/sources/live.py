@@ -79,11 +79,11 @@ class LiveSession:
         return self
 
     def stop(self) -> None:
-        """Stop receiving; a recording in progress is finished first."""
-        if self._journal is not None:
+        """Stop receiving; a recording in progress is finished (and saved) first."""
+        if self.recording:
             try:
                 self.stop_recording()
-            except FacecastError:
+            except FacecastError:  # nothing arrived: there is no take to save
                 pass
         self.receiver.stop()
 
