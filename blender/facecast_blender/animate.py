@@ -1,8 +1,9 @@
 """A take's rig curves onto the face board, as a capture layer and an edit layer.
 
 The capture is one action on an NLA track (``facecast capture``), written in bulk through
-:mod:`.bridge`; on top, the armature's active action (``facecast edit``) blends with *Add*, so
-keys set by hand are offsets to the capture and never change it — the core's layer model
+:mod:`.bridge`; on top, the armature's active action (``facecast edit``) blends with *Combine*
+(locations and Euler angles add, quaternions multiply), so keys set by hand are offsets to the
+capture and never change it — the core's layer model
 (``facecast.anim.edit``). Baking the edit layer down is the core's job (``facecast edit
 bake-down``) or Blender's own NLA bake.
 """
@@ -88,7 +89,7 @@ def write_action(arm_ob, curves: dict, targets: dict, name: str):
 
 def load_take(arm_ob, curves: dict, targets: dict, take_name: str = "take"):
     """Put a take on the armature: capture action on its NLA track, an empty edit action on top
-    (blend *Add*). Returns ``(capture action, edit action)``."""
+    (blend *Combine*). Returns ``(capture action, edit action)``."""
     adt = arm_ob.animation_data or arm_ob.animation_data_create()
     for track in list(adt.nla_tracks):
         if track.name == CAPTURE_TRACK:
@@ -107,5 +108,5 @@ def load_take(arm_ob, curves: dict, targets: dict, take_name: str = "take"):
     edit = keep or bpy.data.actions.new(f"{take_name}{EDIT_SUFFIX}")
     adt.action = edit
     bridge.fcurves_for(arm_ob, edit.name)  # give the edit action its slot (kept edits stay)
-    adt.action_blend_type = "ADD"
+    adt.action_blend_type = "COMBINE"  # offsets: add locations, multiply quaternions
     return capture, edit

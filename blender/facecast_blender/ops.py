@@ -2,7 +2,7 @@
 
 Takes live as ``.fctake`` files (the core's format) under the extension's user folder unless the
 user picks another path; the take on the board is reloaded from its file after every core edit,
-and hand-made keys stay in the board's edit action (blend *Add*) on top of the capture.
+and hand-made keys stay in the board's edit action (blend *Combine*) on top of the capture.
 """
 
 from __future__ import annotations

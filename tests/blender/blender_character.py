@@ -64,6 +64,34 @@ reopened = {
     "edit_action": arm2.animation_data.action.name if arm2.animation_data.action else None,
     "values": shape_values(body2),
 }
+# a hand key goes to the edit layer as an offset (Blender remaps it through the NLA stack): the
+# board shows what the animator posed, the edit action stores the difference, the capture stays
+scene = bpy.context.scene
+scene.frame_set(30)
+bpy.context.view_layer.update()
+panel = desc.rig.controls[0].name
+pb2 = arm2.pose.bones[panel]
+cap_loc = pb2.location[2]
+cap_quat = list(arm2.pose.bones["Neck"].rotation_quaternion)
+pb2.location[2] = cap_loc + 0.05  # what the animator drags...
+pb2.keyframe_insert("location", index=2, frame=30)  # ...and keys (on the edit action)
+neck = arm2.pose.bones["Neck"]
+neck.rotation_quaternion = (1.0, 0.0, 0.0, 0.0)
+neck.keyframe_insert("rotation_quaternion", frame=30)
+scene.frame_set(31)
+scene.frame_set(30)
+edit_layer = {
+    "capture_z": cap_loc,
+    "edited_z": pb2.location[2],
+    "capture_quat": cap_quat,
+    "edited_quat": list(neck.rotation_quaternion),
+    "capture_keys_unchanged": fcurve_count(strip.action, arm2) == before["fcurves"],
+    "stored_offset_z": next(
+        fc.evaluate(30)
+        for fc in bridge.fcurves_for_action(arm2, arm2.animation_data.action)
+        if fc.data_path == f'pose.bones["{panel}"].location' and fc.array_index == 2
+    ),
+}
 print(
     json.dumps(
         {
@@ -73,6 +101,7 @@ print(
             "before": before,
             "reopened": reopened,
             "board": board,
+            "edit_layer": edit_layer,
         }
     )
 )

@@ -75,6 +75,14 @@ def test_recorded_take_drives_the_face_board_as_the_core_computes(blender, recor
     assert out["reopened"]["fcurves"] == out["before"]["fcurves"]
     assert out["reopened"]["tracks"] == 1 and out["reopened"]["edit_action"].endswith(" edit")
     _assert_matches(out["reopened"]["values"], want, blender.version)
+    # a key set by hand lands on the edit layer as an offset to the capture (blend Combine): the
+    # board shows what was posed, the edit action holds the difference, the capture is untouched
+    e = out["edit_layer"]
+    assert e["edited_z"] == pytest.approx(e["capture_z"] + 0.05, abs=1e-6)
+    assert e["stored_offset_z"] == pytest.approx(0.05, abs=1e-6)
+    assert np.allclose(e["edited_quat"], [1, 0, 0, 0], atol=1e-5)  # the head posed straight
+    assert not np.allclose(e["capture_quat"], [1, 0, 0, 0], atol=1e-3)  # the capture turns it
+    assert e["capture_keys_unchanged"]
 
 
 def test_a_ten_minute_take_goes_into_the_action_in_bulk(blender):

@@ -20,7 +20,7 @@ def test_capture_edit_store_and_render_through_the_operators(blender, assets, tm
     assert out["preview"]["status"] == "live" and out["preview"]["moved"] > 0.01
     # every frame of the 817-frame performance recorded, baked at 30 fps and put on the board
     assert out["recorded_frames"] == 817 and out["take"]["frames"] == 817
-    assert out["take"]["capture_fcurves"] == 39 and out["take"]["blend_type"] == "ADD"
+    assert out["take"]["capture_fcurves"] == 39 and out["take"]["blend_type"] == "COMBINE"
     assert out["take"]["edit_action"].endswith(" edit") and out["take"]["frame_end"] > 300
     assert out["simplified_keys"] < out["take"]["capture_keys"] / 5
     assert out["clips"] == ["six emotions"]
