@@ -58,7 +58,7 @@ def have_compiled_engine() -> bool:
 
 
 def fit_segment(s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Fit one Bézier segment to samples.
+    """Fit one Bézier segment (1/3 handles) to samples, every channel.
 
     Parameters
     ----------
@@ -70,23 +70,11 @@ def fit_segment(s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     a, b : (C,) — values of the right handle of the first key and the left handle of the last
     err : (C,) — the largest |fit − sample| over the segment
     """
-    n = len(s) - 1
-    y0, y3 = s[0], s[-1]
-    if n <= 1:
-        return y0 + (y3 - y0) / 3, y0 + 2 * (y3 - y0) / 3, np.zeros(s.shape[1])
-    u = np.arange(n + 1, dtype=np.float64) / n
-    b0, b1, b2, b3 = (1 - u) ** 3, 3 * u * (1 - u) ** 2, 3 * u**2 * (1 - u), u**3
-    r = s - b0[:, None] * y0 - b3[:, None] * y3
-    # a tiny pull towards the straight line's handles keeps short segments well-posed
-    lam = 1e-9
-    a_lin, b_lin = y0 + (y3 - y0) / 3, y0 + 2 * (y3 - y0) / 3
-    m11, m12, m22 = (b1 * b1).sum() + lam, (b1 * b2).sum(), (b2 * b2).sum() + lam
-    r1, r2 = b1 @ r + lam * a_lin, b2 @ r + lam * b_lin
-    det = m11 * m22 - m12 * m12
-    a = (m22 * r1 - m12 * r2) / det
-    b = (m11 * r2 - m12 * r1) / det
-    fit = b0[:, None] * y0 + b1[:, None] * a + b2[:, None] * b + b3[:, None] * y3
-    return a, b, np.abs(fit - s).max(axis=0)
+    s = np.asarray(s, dtype=np.float64)
+    c = s.shape[1]
+    if len(s) < 2:  # a single key: nothing to fit
+        return s[0].copy(), s[0].copy(), np.zeros(c)
+    return _fit_many(s, np.zeros(c, np.int64), np.full(c, len(s) - 1, np.int64), np.arange(c))
 
 
 def _fit_many(
