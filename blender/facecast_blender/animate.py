@@ -110,3 +110,17 @@ def load_take(arm_ob, curves: dict, targets: dict, take_name: str = "take"):
     bridge.fcurves_for(arm_ob, edit.name)  # give the edit action its slot (kept edits stay)
     adt.action_blend_type = "COMBINE"  # offsets: add locations, multiply quaternions
     return capture, edit
+
+
+def put_take(scene, board, take, name: str) -> None:
+    """Put a baked take (its layer-combined curves) on ``board`` and fit ``scene``'s frame range
+    and rate to it. Raises ValueError for a take without curves."""
+    from facecast.anim.edit import combined_curves
+
+    if take.curves is None:
+        raise ValueError(f"{name}: the take has no curves yet: run facecast bake first")
+    curves = combined_curves(take)
+    load_take(board, curves, board_targets(board), name)
+    scene.frame_start = 0
+    scene.frame_end = int(max((c.x[-1] for c in curves.values() if len(c)), default=1))
+    scene.render.fps = round(take.curves.fps)

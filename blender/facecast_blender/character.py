@@ -4,6 +4,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import bpy
 import numpy as np
 
@@ -192,7 +194,6 @@ def attach_board(board_desc, mesh_ob, collection=None, shape_offsets=None):
             f"{mesh_ob.name} has none of the shape keys rig {board_desc.rig.id} drives"
         )
     arm = _armature(board_desc, f"{mesh_ob.name}_board", collection)
-    desc = type("Present", (), {"drivers": present, "targets": board_desc.targets})
-    _drivers(desc, mesh_ob, arm)
+    _drivers(dataclasses.replace(board_desc, drivers=tuple(present)), mesh_ob, arm)
     bpy.context.view_layer.update()
     return arm

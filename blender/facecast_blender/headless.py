@@ -9,7 +9,9 @@ prints one JSON line with what it wrote, or one line ``error: …`` and exits 1.
 from __future__ import annotations
 
 import json
+import shutil
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -19,7 +21,6 @@ from . import animate, character, render
 
 
 def run(job: dict) -> dict:
-    from facecast.anim.edit import combined_curves
     from facecast.character import FaceModel
     from facecast.character.scene import character_scene
     from facecast.rig.model import load_rig
@@ -30,16 +31,12 @@ def run(job: dict) -> dict:
         raise ValueError(f"{job['take']}: the take has no curves yet: run facecast bake first")
     bpy.ops.wm.read_factory_settings(use_empty=True)
     rig = load_rig(take.curves.meta.get("rig", "mhx-panel"))
-    desc = character_scene(FaceModel.load(job.get("assets")), rig)
-    body, arm = character.build_character(desc)
-    curves = combined_curves(take)
-    name = Path(job["take"]).stem
-    animate.load_take(arm, curves, desc.targets, name)
+    body, arm = character.build_character(character_scene(FaceModel.load(job.get("assets")), rig))
     scene = bpy.context.scene
-    scene.render.fps = round(take.curves.fps)
-    scene.frame_start = 0
-    scene.frame_end = int(max((c.x[-1] for c in curves.values() if len(c)), default=0))
+    animate.put_take(scene, arm, take, Path(job["take"]).stem)
     render.frame_face(scene, body)
+    engine = job.get("engine", "workbench")
+    size = tuple(job.get("size") or (640, 480))
     out: dict = {"frames": scene.frame_end - scene.frame_start + 1, "fps": scene.render.fps}
     if job.get("blend"):
         path = Path(job["blend"])
@@ -50,30 +47,20 @@ def run(job: dict) -> dict:
         part.replace(path)
         out["blend"] = str(path)
     if job.get("render"):
-        size = tuple(job.get("size") or (640, 480))
         t = time.perf_counter()
-        video = render.render_video(
-            scene, job["render"], job.get("engine", "workbench"), size, job.get("side_video")
-        )
+        video = render.render_video(scene, job["render"], engine, size, job.get("side_video"))
         out.update(video=str(video), render_s=time.perf_counter() - t)
-    if job.get("still"):  # one frame as PNG (the README's picture)
-        size = tuple(job.get("size") or (640, 480))
-        render.set_engine(scene, job.get("engine", "workbench"))
-        scene.render.resolution_x, scene.render.resolution_y = size
-        scene.render.image_settings.file_format = "PNG"
-        scene.frame_set(int(job.get("still_frame", scene.frame_end // 2)))
-        scene.render.filepath = job["still"]
-        bpy.ops.render.render(write_still=True)
-        out["still"] = job["still"]
-    if job.get("frames_only"):  # render speed: N frames, no video (benchmarks)
-        import tempfile
-
-        size = tuple(job.get("size") or (640, 480))
-        n = int(job["frames_only"])
-        with tempfile.TemporaryDirectory() as tmp:
-            render.render_frames(scene, Path(tmp), job.get("engine", "workbench"), size, range(1))
+    with tempfile.TemporaryDirectory() as tmp:
+        if job.get("still"):  # one frame as PNG (the README's picture)
+            frame = int(job.get("still_frame", scene.frame_end // 2))
+            [png] = render.render_frames(scene, Path(tmp), engine, size, [frame])
+            shutil.copyfile(png, job["still"])
+            out["still"] = job["still"]
+        if job.get("frames_only"):  # render speed: N frames, no video (benchmarks)
+            n = int(job["frames_only"])
+            render.render_frames(scene, Path(tmp), engine, size, range(1))
             t = time.perf_counter()  # the first frame (shader compilation, BVH) is not timed
-            render.render_frames(scene, Path(tmp), job.get("engine", "workbench"), size, range(n))
+            render.render_frames(scene, Path(tmp), engine, size, range(n))
             out.update(render_frames=n, render_s=time.perf_counter() - t)
     return out
 

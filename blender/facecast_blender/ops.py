@@ -39,6 +39,18 @@ def _settings(context):
     return context.scene.facecast
 
 
+class _CoreOperator:
+    """Mixin: ``execute`` runs the operator's ``run`` (a call into the core); a core error
+    becomes the operator's error report and cancels it, with nothing changed."""
+
+    def execute(self, context):
+        try:
+            result = self.run(context)
+        except (*_core_errors(), RuntimeError) as e:
+            return _report_error(self, e)
+        return result or {"FINISHED"}
+
+
 def _rig_id(s) -> str:
     """The rig of the scene's face board (or the chosen rig before there is a board)."""
     return s.board.get(character.RIG_KEY, s.rig) if s.board else s.rig
@@ -56,47 +68,34 @@ def _core_errors():
 
 
 def load_take_on_board(context, path: str | os.PathLike) -> None:
-    """Put the take file's (layer-combined) curves on the board and fit the scene range."""
-    from facecast.anim.edit import combined_curves
+    """Put the take file on the scene's board and remember it as the take being edited."""
     from facecast.takes import load_take
 
     s = _settings(context)
-    take = load_take(path)
-    if take.curves is None:
-        raise ValueError(f"{path}: the take has no curves yet (bake it first)")
-    curves = combined_curves(take)
-    animate.load_take(s.board, curves, animate.board_targets(s.board), Path(path).stem)
+    animate.put_take(context.scene, s.board, load_take(path), Path(path).stem)
     s.take_path = str(path)
-    last = max((c.x[-1] for c in curves.values() if len(c)), default=1)
-    context.scene.frame_start = 0
-    context.scene.frame_end = int(last)
-    context.scene.render.fps = round(take.curves.fps)
 
 
-class FACECAST_OT_build_character(bpy.types.Operator):
+class FACECAST_OT_build_character(_CoreOperator, bpy.types.Operator):
     """Build the MakeHuman face character (CC0) with its face board and drivers"""
 
     bl_idname = "facecast.build_character"
     bl_label = "Build Character"
     bl_options = {"REGISTER", "UNDO"}
 
-    def execute(self, context):
+    def run(self, context):
         from facecast.character import FaceModel
         from facecast.character.scene import character_scene
         from facecast.rig.model import load_rig
 
         s = _settings(context)
-        try:
-            desc = character_scene(FaceModel.load(assets_path()), load_rig(s.rig))
-        except _core_errors() as e:
-            return _report_error(self, e)
+        desc = character_scene(FaceModel.load(assets_path()), load_rig(s.rig))
         body, arm = character.build_character(desc)
         s.body, s.board = body, arm
         self.report({"INFO"}, f"{len(desc.shapes)} shape keys, {len(desc.bones)} bones")
-        return {"FINISHED"}
 
 
-class FACECAST_OT_attach_board(bpy.types.Operator):
+class FACECAST_OT_attach_board(_CoreOperator, bpy.types.Operator):
     """Attach a face board to the active mesh: an MPFB2 human (same topology as the CC0 base
     mesh; the face shapes are added) or any mesh with ARKit-named shape keys (ARKit board)"""
 
@@ -108,7 +107,7 @@ class FACECAST_OT_attach_board(bpy.types.Operator):
     def poll(cls, context):
         return context.active_object is not None and context.active_object.type == "MESH"
 
-    def execute(self, context):
+    def run(self, context):
         import numpy as np
         from mathutils import Vector
 
@@ -118,35 +117,31 @@ class FACECAST_OT_attach_board(bpy.types.Operator):
 
         s = _settings(context)
         ob = context.active_object
-        try:
-            rig = load_rig(s.rig)
-            offsets = None
-            n = len(ob.data.vertices)
-            a = load_assets(assets_path())
-            if n in (len(a.vertices), len(a.body)):  # MakeHuman topology: add the CC0 shapes
-                index = slice(None) if n == len(a.vertices) else a.body
-                offsets = {}
-                for d in rig.drivers:
-                    idx, dv = a.shape(d.shape)
-                    full = np.zeros((len(a.vertices), 3), np.float32)
-                    full[idx] = dv
-                    offsets[d.shape] = full[index]
-            lo = np.array(ob.bound_box).min(0)
-            hi = np.array(ob.bound_box).max(0)
-            top = ob.matrix_world @ Vector(((lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, hi[2]))
-            pivot = (top.x, top.y, top.z - 0.15)
-            eyes = [
-                (top.x + 0.03, top.y - 0.08, top.z - 0.1),
-                (top.x - 0.03, top.y - 0.08, top.z - 0.1),
-            ]
-            arm = character.attach_board(board_scene(rig, pivot, eyes), ob, shape_offsets=offsets)
-        except _core_errors() as e:
-            return _report_error(self, e)
+        rig = load_rig(s.rig)
+        offsets = None
+        n = len(ob.data.vertices)
+        a = load_assets(assets_path())
+        if n in (len(a.vertices), len(a.body)):  # MakeHuman topology: add the CC0 shapes
+            index = slice(None) if n == len(a.vertices) else a.body
+            offsets = {}
+            for d in rig.drivers:
+                idx, dv = a.shape(d.shape)
+                full = np.zeros((len(a.vertices), 3), np.float32)
+                full[idx] = dv
+                offsets[d.shape] = full[index]
+        lo = np.array(ob.bound_box).min(0)
+        hi = np.array(ob.bound_box).max(0)
+        top = ob.matrix_world @ Vector(((lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, hi[2]))
+        pivot = (top.x, top.y, top.z - 0.15)
+        eyes = [
+            (top.x + 0.03, top.y - 0.08, top.z - 0.1),
+            (top.x - 0.03, top.y - 0.08, top.z - 0.1),
+        ]
+        arm = character.attach_board(board_scene(rig, pivot, eyes), ob, shape_offsets=offsets)
         s.body, s.board = ob, arm
-        return {"FINISHED"}
 
 
-class FACECAST_OT_load_take(bpy.types.Operator):
+class FACECAST_OT_load_take(_CoreOperator, bpy.types.Operator):
     """Put a baked take (.fctake) on the face board: capture layer plus an edit layer"""
 
     bl_idname = "facecast.load_take"
@@ -162,15 +157,11 @@ class FACECAST_OT_load_take(bpy.types.Operator):
         context.window_manager.fileselect_add(self)
         return {"RUNNING_MODAL"}
 
-    def execute(self, context):
-        try:
-            load_take_on_board(context, bpy.path.abspath(self.filepath))
-        except _core_errors() as e:
-            return _report_error(self, e)
-        return {"FINISHED"}
+    def run(self, context):
+        load_take_on_board(context, bpy.path.abspath(self.filepath))
 
 
-class FACECAST_OT_live_start(bpy.types.Operator):
+class FACECAST_OT_live_start(_CoreOperator, bpy.types.Operator):
     """Start receiving the tracker in the background and preview it on the face board"""
 
     bl_idname = "facecast.live_start"
@@ -180,18 +171,14 @@ class FACECAST_OT_live_start(bpy.types.Operator):
     def poll(cls, context):
         return runtime.session() is None
 
-    def execute(self, context):
+    def run(self, context):
         from facecast.sources.live import LiveSession
 
         s = _settings(context)
-        try:
-            rig = _rig_id(s)
-            session = LiveSession(s.source, s.port, s.host, s.mapping, rig).start()
-        except _core_errors() as e:
-            return _report_error(self, e)
+        rig = _rig_id(s)
+        session = LiveSession(s.source, s.port, s.host, s.mapping, rig).start()
         runtime.start(context.scene, session)
         s.status = f"live on {s.host}:{session.receiver.port}"
-        return {"FINISHED"}
 
 
 class FACECAST_OT_live_stop(bpy.types.Operator):
@@ -210,7 +197,7 @@ class FACECAST_OT_live_stop(bpy.types.Operator):
         return {"FINISHED"}
 
 
-class FACECAST_OT_calibrate_neutral(bpy.types.Operator):
+class FACECAST_OT_calibrate_neutral(_CoreOperator, bpy.types.Operator):
     """Take the performer's current face as neutral (subtracted from every later frame)"""
 
     bl_idname = "facecast.calibrate_neutral"
@@ -220,16 +207,12 @@ class FACECAST_OT_calibrate_neutral(bpy.types.Operator):
     def poll(cls, context):
         return runtime.session() is not None
 
-    def execute(self, context):
-        try:
-            runtime.session().capture_neutral()
-        except _core_errors() as e:
-            return _report_error(self, e)
+    def run(self, context):
+        runtime.session().capture_neutral()
         _settings(context).calibrated = True
-        return {"FINISHED"}
 
 
-class FACECAST_OT_record_start(bpy.types.Operator):
+class FACECAST_OT_record_start(_CoreOperator, bpy.types.Operator):
     """Record every received frame (journaled to disk) until Stop Recording"""
 
     bl_idname = "facecast.record_start"
@@ -240,18 +223,14 @@ class FACECAST_OT_record_start(bpy.types.Operator):
         s = runtime.session()
         return s is not None and not s.recording
 
-    def execute(self, context):
+    def run(self, context):
         path = user_dir() / "takes" / time.strftime("take-%Y%m%d-%H%M%S.fctake")
         path.parent.mkdir(parents=True, exist_ok=True)
-        try:
-            runtime.session().start_recording(path, {"blender_scene": context.scene.name})
-        except _core_errors() as e:
-            return _report_error(self, e)
+        runtime.session().start_recording(path, {"blender_scene": context.scene.name})
         context.scene["facecast_recording"] = str(path)
-        return {"FINISHED"}
 
 
-class FACECAST_OT_record_stop(bpy.types.Operator):
+class FACECAST_OT_record_stop(_CoreOperator, bpy.types.Operator):
     """Finish the take, bake it onto the rig (in bulk) and put it on the board; with Punch In,
     only the chosen range and region of the loaded take is replaced, with blended ends"""
 
@@ -263,32 +242,28 @@ class FACECAST_OT_record_stop(bpy.types.Operator):
         s = runtime.session()
         return s is not None and s.recording
 
-    def execute(self, context):
+    def run(self, context):
         from facecast.anim.edit import punch_in
         from facecast.anim.ops import bake_take
         from facecast.takes import load_take
 
         s = _settings(context)
         path = Path(context.scene.get("facecast_recording", ""))
-        try:
-            runtime.session().stop_recording()
-            rig = _rig_id(s)
-            bake_take(path, fps=context.scene.render.fps, mapping=s.mapping, rig=rig)
-            if s.use_range and s.take_path:
-                base = load_take(bpy.path.abspath(s.take_path))
-                region = None if s.region == "ALL" else s.region
-                new = punch_in(base, load_take(path), s.punch_start, s.punch_end, region, s.blend)
-                new.save(bpy.path.abspath(s.take_path))
-                path = Path(bpy.path.abspath(s.take_path))
-            if s.board is not None:
-                load_take_on_board(context, path)
-        except _core_errors() as e:
-            return _report_error(self, e)
+        runtime.session().stop_recording()
+        rig = _rig_id(s)
+        bake_take(path, fps=context.scene.render.fps, mapping=s.mapping, rig=rig)
+        if s.use_range and s.take_path:
+            base = load_take(bpy.path.abspath(s.take_path))
+            region = None if s.region == "ALL" else s.region
+            new = punch_in(base, load_take(path), s.punch_start, s.punch_end, region, s.blend)
+            new.save(bpy.path.abspath(s.take_path))
+            path = Path(bpy.path.abspath(s.take_path))
+        if s.board is not None:
+            load_take_on_board(context, path)
         self.report({"INFO"}, f"take saved: {path}")
-        return {"FINISHED"}
 
 
-class FACECAST_OT_simplify(bpy.types.Operator):
+class FACECAST_OT_simplify(_CoreOperator, bpy.types.Operator):
     """Reduce the keys of the take on the board within a maximum error (rig units)"""
 
     bl_idname = "facecast.simplify"
@@ -300,23 +275,19 @@ class FACECAST_OT_simplify(bpy.types.Operator):
     def poll(cls, context):
         return bool(_settings(context).take_path) and _settings(context).board is not None
 
-    def execute(self, context):
+    def run(self, context):
         from facecast.anim.ops import simplify_take
 
         s = _settings(context)
-        try:
-            r = simplify_take(bpy.path.abspath(s.take_path), self.max_error, align=s.align)
-            load_take_on_board(context, r.path)
-        except _core_errors() as e:
-            return _report_error(self, e)
+        r = simplify_take(bpy.path.abspath(s.take_path), self.max_error, align=s.align)
+        load_take_on_board(context, r.path)
         self.report(
             {"INFO"},
             f"keys {r.keys_before} -> {r.keys_after}, measured max error {r.max_error:.5f}",
         )
-        return {"FINISHED"}
 
 
-class FACECAST_OT_resolve(bpy.types.Operator):
+class FACECAST_OT_resolve(_CoreOperator, bpy.types.Operator):
     """Bake the take's raw frames again with another mapping"""
 
     bl_idname = "facecast.resolve"
@@ -327,17 +298,13 @@ class FACECAST_OT_resolve(bpy.types.Operator):
     def poll(cls, context):
         return bool(_settings(context).take_path) and _settings(context).board is not None
 
-    def execute(self, context):
+    def run(self, context):
         from facecast.anim.ops import bake_take
 
         s = _settings(context)
-        try:
-            rig = _rig_id(s)
-            bake_take(bpy.path.abspath(s.take_path), context.scene.render.fps, s.mapping, rig)
-            load_take_on_board(context, bpy.path.abspath(s.take_path))
-        except _core_errors() as e:
-            return _report_error(self, e)
-        return {"FINISHED"}
+        rig = _rig_id(s)
+        bake_take(bpy.path.abspath(s.take_path), context.scene.render.fps, s.mapping, rig)
+        load_take_on_board(context, bpy.path.abspath(s.take_path))
 
 
 def _mapping_file(s) -> Path:
@@ -353,7 +320,7 @@ def _mapping_file(s) -> Path:
     return path
 
 
-class FACECAST_OT_store_row(bpy.types.Operator):
+class FACECAST_OT_store_row(_CoreOperator, bpy.types.Operator):
     """Store the board's current pose as the mapping row of the chosen tracker channel"""
 
     bl_idname = "facecast.store_row"
@@ -364,50 +331,42 @@ class FACECAST_OT_store_row(bpy.types.Operator):
         s = _settings(context)
         return s.board is not None and bool(s.source_shape)
 
-    def execute(self, context):
+    def run(self, context):
         from facecast.retarget.mapping import load_mapping
         from facecast.retarget.solve import set_row
 
         s = _settings(context)
-        try:
-            path = _mapping_file(s)
-            rig = _rig_id(s)
-            from facecast.rig.model import load_rig
+        path = _mapping_file(s)
+        rig = _rig_id(s)
+        from facecast.rig.model import load_rig
 
-            r = load_rig(rig)
-            pose = {
-                c: v
-                for c, v in animate.read_pose(s.board).items()
-                if r.index[c] < r.n_control_channels and abs(v) > 1e-9
-            }
-            set_row(load_mapping(path), s.source_shape, pose, r).save(path)
-        except _core_errors() as e:
-            return _report_error(self, e)
+        r = load_rig(rig)
+        pose = {
+            c: v
+            for c, v in animate.read_pose(s.board).items()
+            if r.index[c] < r.n_control_channels and abs(v) > 1e-9
+        }
+        set_row(load_mapping(path), s.source_shape, pose, r).save(path)
         s.mapping = str(path)
         self.report({"INFO"}, f"row {s.source_shape}: {len(pose)} controls -> {path.name}")
-        return {"FINISHED"}
 
 
-class FACECAST_OT_solve_mapping(bpy.types.Operator):
+class FACECAST_OT_solve_mapping(_CoreOperator, bpy.types.Operator):
     """Solve the mapping automatically from the character's face shapes (bounded least squares)"""
 
     bl_idname = "facecast.solve_mapping"
     bl_label = "Solve Mapping"
 
-    def execute(self, context):
+    def run(self, context):
         from facecast.retarget.solve import solve_geometric
 
         s = _settings(context)
-        try:
-            rig = _rig_id(s)
-            m = solve_geometric(rig=rig, source_schema="arkit52")
-            path = user_dir() / "mappings" / f"solved-{rig}.json"
-            path.parent.mkdir(parents=True, exist_ok=True)
-            m.save(path)
-        except _core_errors() as e:
-            return _report_error(self, e)
+        rig = _rig_id(s)
+        m = solve_geometric(rig=rig, source_schema="arkit52")
+        path = user_dir() / "mappings" / f"solved-{rig}.json"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        m.save(path)
         s.mapping = str(path)
-        return {"FINISHED"}
 
 
 def _gesticon(s):
@@ -416,27 +375,23 @@ def _gesticon(s):
     return Gesticon(bpy.path.abspath(s.db_path) if s.db_path else None)
 
 
-class FACECAST_OT_gesticon_search(bpy.types.Operator):
+class FACECAST_OT_gesticon_search(_CoreOperator, bpy.types.Operator):
     """Search the Gesticon (name, notes, performer, tags)"""
 
     bl_idname = "facecast.gesticon_search"
     bl_label = "Search"
 
-    def execute(self, context):
+    def run(self, context):
         s = _settings(context)
-        try:
-            found = _gesticon(s).search(text=s.search_text or None)
-        except _core_errors() as e:
-            return _report_error(self, e)
+        found = _gesticon(s).search(text=s.search_text or None)
         s.clips.clear()
         for c in found:
             item = s.clips.add()
             item.name, item.clip_id, item.category = c.name, c.id, c.category
             item.emotion, item.duration = c.emotion or "", c.duration
-        return {"FINISHED"}
 
 
-class FACECAST_OT_gesticon_insert(bpy.types.Operator):
+class FACECAST_OT_gesticon_insert(_CoreOperator, bpy.types.Operator):
     """Insert the selected clip into the take at the current frame (blended)"""
 
     bl_idname = "facecast.gesticon_insert"
@@ -449,23 +404,19 @@ class FACECAST_OT_gesticon_insert(bpy.types.Operator):
         s = _settings(context)
         return bool(s.take_path) and len(s.clips) > 0
 
-    def execute(self, context):
+    def run(self, context):
         from facecast.anim.insert import insert_curves
         from facecast.takes import load_take
 
         s = _settings(context)
-        try:
-            clip = _gesticon(s).take(s.clips[s.clip_index].clip_id)
-            path = bpy.path.abspath(s.take_path)
-            out = insert_curves(load_take(path), clip, context.scene.frame_current, self.blend)
-            out.save(path)
-            load_take_on_board(context, path)
-        except _core_errors() as e:
-            return _report_error(self, e)
-        return {"FINISHED"}
+        clip = _gesticon(s).take(s.clips[s.clip_index].clip_id)
+        path = bpy.path.abspath(s.take_path)
+        out = insert_curves(load_take(path), clip, context.scene.frame_current, self.blend)
+        out.save(path)
+        load_take_on_board(context, path)
 
 
-class FACECAST_OT_gesticon_save(bpy.types.Operator):
+class FACECAST_OT_gesticon_save(_CoreOperator, bpy.types.Operator):
     """Store the take on the board in the Gesticon with its classification"""
 
     bl_idname = "facecast.gesticon_save"
@@ -476,41 +427,33 @@ class FACECAST_OT_gesticon_save(bpy.types.Operator):
         s = _settings(context)
         return bool(s.take_path) and bool(s.clip_name.strip())
 
-    def execute(self, context):
+    def run(self, context):
         from facecast.takes import load_take
 
         s = _settings(context)
-        try:
-            tags = [t.strip() for t in s.clip_tags.split(",") if t.strip()]
-            clip_id = _gesticon(s).add(
-                load_take(bpy.path.abspath(s.take_path)), s.clip_name, s.clip_category or "other",
-                s.clip_emotion or None, tags, s.clip_performer or None,
-            )  # fmt: skip
-        except _core_errors() as e:
-            return _report_error(self, e)
+        tags = [t.strip() for t in s.clip_tags.split(",") if t.strip()]
+        clip_id = _gesticon(s).add(
+            load_take(bpy.path.abspath(s.take_path)), s.clip_name, s.clip_category or "other",
+            s.clip_emotion or None, tags, s.clip_performer or None,
+        )  # fmt: skip
         self.report({"INFO"}, f"clip {clip_id} saved")
-        return {"FINISHED"}
 
 
-class FACECAST_OT_render(bpy.types.Operator):
+class FACECAST_OT_render(_CoreOperator, bpy.types.Operator):
     """Render the take to a video (optionally beside the performer's video)"""
 
     bl_idname = "facecast.render"
     bl_label = "Render Video"
 
-    def execute(self, context):
+    def run(self, context):
         from . import render
 
         s = _settings(context)
-        try:
-            out = render.render_video(
-                context.scene, bpy.path.abspath(s.render_path), s.engine,
-                side_video=bpy.path.abspath(s.side_video) if s.side_video else None,
-            )  # fmt: skip
-        except (*_core_errors(), RuntimeError) as e:
-            return _report_error(self, e)
+        out = render.render_video(
+            context.scene, bpy.path.abspath(s.render_path), s.engine,
+            side_video=bpy.path.abspath(s.side_video) if s.side_video else None,
+        )  # fmt: skip
         self.report({"INFO"}, f"rendered {out}")
-        return {"FINISHED"}
 
 
 CLASSES = (

@@ -120,8 +120,6 @@ def render_video(
     out = Path(output)
     if not out.parent.is_dir():
         raise RuntimeError(f"{out.parent}: the output folder does not exist")
-    if scene.camera is None:
-        frame_face(scene)
     part = out.with_name(f".{out.name}.part{out.suffix}")
     try:
         with tempfile.TemporaryDirectory(prefix="facecast-render-") as tmp:
