@@ -8,7 +8,6 @@ BLENDER_VENV := .venv-blender
 BLENDER_PY   := $(BLENDER_VENV)/bin/python
 BLENDER_STAMP := $(BLENDER_VENV)/.installed
 BLENDER5_VENV := .venv-blender5
-BLENDER5_PY   := $(BLENDER5_VENV)/bin/python
 BLENDER5_STAMP := $(BLENDER5_VENV)/.installed
 # what the extension needs inside Blender besides bpy: the core (editable here; bundled as a wheel
 # by `make addon`), the CC0 character data and the ffmpeg binary for rendering
@@ -47,21 +46,16 @@ chromium:
 # run their scripts with it, so the core environment stays free of bpy.
 blender-env: $(BLENDER_STAMP) $(BLENDER5_STAMP)
 
-$(BLENDER_STAMP): pyproject.toml
-	test -x $(BLENDER_PY) || $(PYTHON) -m venv $(BLENDER_VENV)
-	$(BLENDER_PY) -m pip install --quiet "bpy==4.5.*"
-	$(BLENDER_PY) -m pip install --quiet $(BLENDER_EXTRAS)
-	$(BLENDER_PY) -m pip install --quiet --no-deps anny==0.6.2
-	echo "$(CURDIR)/blender" > "$$($(BLENDER_PY) -c 'import sysconfig; print(sysconfig.get_path("purelib"))')/facecast-blender.pth"
-	touch $(BLENDER_STAMP)
-
-$(BLENDER5_STAMP): pyproject.toml
-	test -x $(BLENDER5_PY) || $(PYTHON) -m venv $(BLENDER5_VENV)
-	$(BLENDER5_PY) -m pip install --quiet "bpy==5.0.*"
-	$(BLENDER5_PY) -m pip install --quiet $(BLENDER_EXTRAS)
-	$(BLENDER5_PY) -m pip install --quiet --no-deps anny==0.6.2
-	echo "$(CURDIR)/blender" > "$$($(BLENDER5_PY) -c 'import sysconfig; print(sysconfig.get_path("purelib"))')/facecast-blender.pth"
-	touch $(BLENDER5_STAMP)
+# one recipe for both environments; the bpy version is the only difference
+$(BLENDER_STAMP): BPY_VERSION := 4.5
+$(BLENDER5_STAMP): BPY_VERSION := 5.0
+$(BLENDER_STAMP) $(BLENDER5_STAMP): pyproject.toml
+	test -x $(@D)/bin/python || $(PYTHON) -m venv $(@D)
+	$(@D)/bin/python -m pip install --quiet "bpy==$(BPY_VERSION).*"
+	$(@D)/bin/python -m pip install --quiet $(BLENDER_EXTRAS)
+	$(@D)/bin/python -m pip install --quiet --no-deps anny==0.6.2
+	echo "$(CURDIR)/blender" > "$$($(@D)/bin/python -c 'import sysconfig; print(sysconfig.get_path("purelib"))')/facecast-blender.pth"
+	touch $@
 
 # The Khronos glTF validator (npm), for the .glb export tests.
 node-tools: $(NODE_STAMP)
