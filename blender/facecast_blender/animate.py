@@ -124,3 +124,29 @@ def put_take(scene, board, take, name: str) -> None:
     scene.frame_start = 0
     scene.frame_end = int(max((c.x[-1] for c in curves.values() if len(c)), default=1))
     scene.render.fps = round(take.curves.fps)
+
+
+def key_shapes_directly(body, frames, values, names, take_name: str = "take") -> int:
+    """Key ``body``'s shape keys named in ``names`` straight from ``values`` (K, C) at
+    ``frames`` (linear keys, one per frame) and remove every board driver of its shapes (a
+    shape not in ``names``, such as the mouth-retraction unit, rests at 0): the tracker's
+    weights on the face with no mapping or rig between. Returns how many shape keys were
+    keyed."""
+    keys = body.data.shape_keys
+    adt = keys.animation_data or keys.animation_data_create()
+    keyed = [(i, n) for i, n in enumerate(names) if n in keys.key_blocks]
+    for fc in list(adt.drivers):
+        adt.drivers.remove(fc)
+    for kb in keys.key_blocks[1:]:
+        kb.value = 0.0
+    fcurves = bridge.fcurves_for(keys, f"{take_name} direct")
+    x = np.asarray(frames, np.float64)
+    for i, name in keyed:
+        y = np.asarray(values[:, i], np.float64)
+        co = np.stack([x, y], axis=1)
+        bridge.write_curve(
+            fcurves, f'key_blocks["{name}"].value', 0,
+            {"x": x, "y": y, "interp": np.ones(len(x), np.int8), "left": co, "right": co,
+             "auto": np.zeros(len(x), bool)},
+        )  # fmt: skip
+    return len(keyed)

@@ -1,8 +1,10 @@
 """Headless jobs for ``facecast blend`` and ``facecast render`` (run under the bpy wheel).
 
 ``python -m facecast_blender.headless`` reads a JSON job on stdin — ``{"take", "blend",
-"render", "engine", "size", "side_video", "assets"}`` — builds the character with its face board,
-puts the take on it (capture layer + edit layer) and writes the ``.blend`` and/or the video. It
+"render", "engine", "size", "side_video", "assets", "direct"}`` — builds the character with its
+face board, puts the take on it (capture layer + edit layer) and writes the ``.blend`` and/or the
+video. With ``direct`` the face shapes are keyed from the take's tracker weights instead of being
+driven by the board (head and eyes still follow the board). It
 prints one JSON line with what it wrote, or one line ``error: …`` and exits 1.
 """
 
@@ -31,9 +33,21 @@ def run(job: dict) -> dict:
         raise ValueError(f"{job['take']}: the take has no curves yet: run facecast bake first")
     bpy.ops.wm.read_factory_settings(use_empty=True)
     rig = load_rig(take.curves.meta.get("rig", "mhx-panel"))
-    body, arm = character.build_character(character_scene(FaceModel.load(job.get("assets")), rig))
+    direct = bool(job.get("direct"))
+    extra = ()
+    if direct:
+        from facecast.channels import get_schema
+
+        extra = get_schema("arkit52").channels
+    model = FaceModel.load(job.get("assets"))
+    body, arm = character.build_character(character_scene(model, rig, extra))
     scene = bpy.context.scene
     animate.put_take(scene, arm, take, Path(job["take"]).stem)
+    if direct:  # the tracker's weights on the shapes, bypassing mapping and rig
+        from facecast.anim.bake import bake_direct
+
+        frames, values, names = bake_direct(take, take.curves.fps)
+        animate.key_shapes_directly(body, frames, values, names, Path(job["take"]).stem)
     render.frame_face(scene, body)
     engine = job.get("engine", "workbench")
     size = tuple(job.get("size") or (640, 480))

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from facecast.anim.bake import OneEuro, bake, one_euro, resample
+from facecast.anim.bake import OneEuro, bake, bake_direct, one_euro, resample
 from facecast.anim.simplify import fit_segment, rdp, simplify_samples
 from facecast.demo.performance import six_emotions
 from facecast.errors import TakeError
@@ -25,6 +25,24 @@ def test_bake_samples_at_the_scene_rate():
     assert jaw.max() > 0.05
     with pytest.raises(TakeError, match="positive"):
         bake(Take.from_frames(batch), fps=0)
+
+
+def test_bake_direct_is_the_weights_themselves_converted_and_held():
+    w = np.zeros((5, 51))
+    fs = {"JawOpen": 19}
+    w[:, fs["JawOpen"]] = [0.0, 0.4, 0.8, 0.1, 0.2]
+    b = FrameBatch(
+        time=np.arange(5) / 60, weights=w, schema="faceshift51", tracked=[1, 1, 1, 0, 0]
+    )
+    frames, values, names = bake_direct(Take.from_frames(b), fps=120)
+    assert names[:3] == ("browDownLeft", "browDownRight", "browInnerUp")  # arkit52 order
+    jaw = values[:, names.index("jawOpen")]
+    # 120 fps over 60 fps samples: halfway points interpolated; untracked frames hold 0.8
+    np.testing.assert_allclose(jaw, [0.0, 0.2, 0.4, 0.6, 0.8, 0.8, 0.8, 0.8, 0.8], atol=1e-6)
+    np.testing.assert_array_equal(frames, np.arange(9))
+    assert values.max() <= 1.0 and values.min() >= 0.0
+    with pytest.raises(TakeError, match="positive"):
+        bake_direct(Take.from_frames(b), fps=-1)
 
 
 def test_bake_holds_untracked_frames():

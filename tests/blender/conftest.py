@@ -43,3 +43,13 @@ def blender(request):
     run.version = request.param
     run.python = python
     return run
+
+
+def require_assets() -> None:
+    """Skip cleanly without the CC0 MakeHuman data (``make`` installs it)."""
+    from facecast.character import load_assets
+
+    try:
+        load_assets()
+    except Exception as e:
+        pytest.skip(str(e))

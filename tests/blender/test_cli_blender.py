@@ -8,16 +8,12 @@ import pytest
 from facecast.anim.ops import bake_take
 from facecast.demo.performance import six_emotions
 from facecast.takes import Take
+from tests.blender.conftest import require_assets
 
 
 @pytest.fixture(scope="module")
 def short_take(tmp_path_factory):
-    from facecast.character import load_assets
-
-    try:
-        load_assets()
-    except Exception as e:  # installed by make; skip cleanly without the data
-        pytest.skip(str(e))
+    require_assets()
     path = tmp_path_factory.mktemp("cli") / "short.fctake"
     batch, _ = six_emotions(onset=0.1, apex=0.1, offset=0.1, gap=0.1)
     Take.from_frames(batch).save(path)

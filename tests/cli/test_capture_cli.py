@@ -147,11 +147,11 @@ def test_listen_shows_a_live_view(tmp_path):
         (["record", "--source", "vmc", "-o", "x.fctake"], "give --duration SECONDS or --frames N"),
         (
             ["record", "--source", "mediapipe", "--video", "v.mp4", "-o", "x.fctake"],
-            "face_landmarker.task",
+            "v.mp4: no such video",
         ),
         (
             ["listen", "--source", "mediapipe", "--model", "m.task", "--video", "0"],
-            "m.task does not exist",
+            "m.task: no such MediaPipe Face Landmarker model",
         ),
         (["export", "nope.fctake", "-o", "x.csv", "--raw"], "nope.fctake: no such take"),
         (["send", "nope.csv", "--protocol", "vmc"], "nope.csv: no such file"),

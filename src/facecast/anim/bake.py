@@ -18,7 +18,7 @@ from facecast.retarget.engine import Retargeter
 from facecast.rig import ControlRig
 from facecast.takes import Take
 
-__all__ = ["Baked", "OneEuro", "bake", "one_euro", "resample"]
+__all__ = ["Baked", "OneEuro", "bake", "bake_direct", "one_euro", "resample"]
 
 
 @dataclass(frozen=True)
@@ -129,3 +129,35 @@ def bake(
     if filter is not None:
         values = one_euro(values, fps, filter)
     return Baked(float(fps), k, values, rig_frames.rig, retargeter.mapping.id)
+
+
+def bake_direct(
+    take: Take, fps: float = 30.0, schema: str = "arkit52", max_gap: float | None = None
+) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]]:
+    """The take's tracker weights themselves at every frame, bypassing mapping and rig: the
+    weights converted to ``schema`` through the channel tables and clamped to [0, 1], untracked
+    frames holding the last tracked pose, resampled at ``k / fps`` as :func:`bake` does (the
+    frame range is :func:`bake`'s). The ``--direct`` render drives the character's shapes with it.
+
+    Returns
+    -------
+    frames : (K,) int
+    values : (K, C) float32
+    channels : the schema's channel names (C)
+    """
+    from facecast.channels import conversion_matrix, get_schema
+
+    if not fps > 0:
+        raise TakeError(f"the frame rate must be positive, not {fps}")
+    if not len(take):
+        raise TakeError("the take has no frames")
+    f = take.frames
+    w = np.clip(f.weights.astype(np.float64) @ conversion_matrix(f.schema, schema), 0.0, 1.0)
+    tracked = np.asarray(f.tracked, bool)
+    if tracked.any():
+        last = np.maximum.accumulate(np.where(tracked, np.arange(len(f)), -1))
+        w = w[np.where(last >= 0, last, int(np.flatnonzero(tracked)[0]))]
+    t = f.time
+    k = np.arange(int(np.floor(t[-1] * fps + 1e-9)) + 1)
+    gap = 2.5 / fps if max_gap is None else max_gap
+    return k, resample(t, w, k / fps, gap), get_schema(schema).channels

@@ -262,11 +262,16 @@ def board_scene(
     return BoardScene(rig, tuple(bones), drivers, channel_targets(rig))
 
 
-def character_scene(model: FaceModel, rig: ControlRig) -> CharacterScene:
-    """The scene description of ``model``'s character with ``rig``'s face board."""
+def character_scene(
+    model: FaceModel, rig: ControlRig, extra_shapes: Sequence[str] = ()
+) -> CharacterScene:
+    """The scene description of ``model``'s character with ``rig``'s face board; shapes named in
+    ``extra_shapes`` (of the model's) are added as shape keys without drivers (the ``--direct``
+    render keys every ARKit shape itself)."""
     a = model.assets
     vertices, loops, start, total = _submesh(a.vertices, a.faces, a.body)
-    driven = sorted({d.shape for d in rig.drivers}, key=model.shape_names.index)
+    wanted = {d.shape for d in rig.drivers} | (set(extra_shapes) & set(model.shape_names))
+    driven = sorted(wanted, key=model.shape_names.index)
     where = np.full(len(a.vertices), -1, np.int64)
     where[a.body] = np.arange(len(a.body))
     offsets = np.zeros((len(driven), len(a.body), 3), np.float32)

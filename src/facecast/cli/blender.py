@@ -10,6 +10,11 @@ from rich.console import Console
 
 from facecast.errors import FacecastError
 
+DIRECT_HELP = (
+    "Drive the character's ARKit shapes straight from the take's tracker weights, bypassing "
+    "mapping and rig (the upper bound the judge compares the rig-driven render with)."
+)
+
 
 def register(app: typer.Typer) -> None:
     app.command("blend")(blend)
@@ -26,13 +31,15 @@ def blend(
     take: Path = typer.Argument(..., help="A baked take (.fctake)."),
     output: Path = typer.Option(..., "-o", "--output", help="The .blend to write."),
     assets: str = typer.Option(None, "--assets", help="MakeHuman data folder or packed .npz."),
+    direct: bool = typer.Option(False, "--direct", help=DIRECT_HELP),
 ) -> None:
     """Write a Blender scene: the character, its face board and the take as its action."""
     if output.suffix != ".blend":
         raise FacecastError("the output must end in .blend", file=str(output))
     from facecast.blenderjob import run_job
 
-    r = run_job({"take": _take(take), "blend": str(output.resolve()), "assets": assets})
+    job = {"take": _take(take), "blend": str(output.resolve()), "assets": assets, "direct": direct}
+    r = run_job(job)
     Console(stderr=True).print(f"{r['frames']} frames at {r['fps']} fps -> {r['blend']}")
 
 
@@ -45,6 +52,7 @@ def render(
         None, "--side-video", help="The performer's video, shown on the left."
     ),
     assets: str = typer.Option(None, "--assets", help="MakeHuman data folder or packed .npz."),
+    direct: bool = typer.Option(False, "--direct", help=DIRECT_HELP),
 ) -> None:
     """Render the take on the character to a video (frames by Blender, encoded by ffmpeg)."""
     m = re.fullmatch(r"(\d+)x(\d+)", size)
@@ -65,6 +73,7 @@ def render(
         "size": [int(m[1]), int(m[2])],
         "side_video": str(side_video.resolve()) if side_video else None,
         "assets": assets,
+        "direct": direct,
     }
     r = run_job(job)
     fps = r["frames"] / r["render_s"] if r["render_s"] else 0.0

@@ -88,12 +88,15 @@ def listen(
     host: str = typer.Option(None, help="Tracker host for --source faceshift (TCP client)."),
     allow: str = typer.Option(None, help="Comma-separated sender addresses to accept."),
     duration: float = typer.Option(None, help="Stop after this many seconds (default: Ctrl-C)."),
-    video: str = typer.Option(None, help="mediapipe only: video file, or a camera index (0)."),
-    model: Path = typer.Option(None, help="mediapipe only: face_landmarker.task model file."),
+    video: str = typer.Option(None, help="mediapipe only: video file."),
+    camera: int = typer.Option(None, help="mediapipe only: camera index (0 = the first)."),
+    model: Path = typer.Option(
+        None, help="mediapipe only: another face_landmarker.task (default: the installed one)."
+    ),
 ) -> None:
     """Show a live view of a tracker: rate, tracking, head angles, active channels, errors."""
     if source == "mediapipe":
-        _listen_video(video, model, duration)
+        _listen_video(_video_source(video, camera), model, duration)
         return
     rx = _receiver(source, port, host, listen_host, allow)
     con = Console()
@@ -118,14 +121,17 @@ def record_cmd(
     host: str = typer.Option(None, help="Tracker host for --source faceshift (TCP client)."),
     allow: str = typer.Option(None, help="Comma-separated sender addresses to accept."),
     performer: str = typer.Option("", help="Performer name stored in the take."),
-    video: str = typer.Option(None, help="mediapipe only: video file, or a camera index (0)."),
-    model: Path = typer.Option(None, help="mediapipe only: face_landmarker.task model file."),
+    video: str = typer.Option(None, help="mediapipe only: video file."),
+    camera: int = typer.Option(None, help="mediapipe only: camera index (0 = the first)."),
+    model: Path = typer.Option(
+        None, help="mediapipe only: another face_landmarker.task (default: the installed one)."
+    ),
 ) -> None:
     """Record every received frame into a take (journaled: a crash loses at most ~0.5 s)."""
     from facecast.sources.record import record
 
     if source == "mediapipe":
-        _record_video(video, model, output, frames, performer)
+        _record_video(_video_source(video, camera), model, output, frames, duration, performer)
         return
     if duration is None and frames is None:
         raise FacecastError("give --duration SECONDS or --frames N")
@@ -206,35 +212,43 @@ def export(
     Console(stderr=True, soft_wrap=True).print(msg)
 
 
-def _record_video(video, model, output: Path, frames: int | None, performer: str) -> None:
-    from facecast.sources.mediapipe import check_model, read_video
-    from facecast.takes import Take
+def _video_source(video: str | None, camera: int | None) -> str | int:
+    """``--video FILE`` or ``--camera N`` (a bare number given to --video is a camera too)."""
+    if (video is None) == (camera is None):
+        raise FacecastError("--source mediapipe needs --video FILE or --camera N (one of them)")
+    if camera is not None:
+        if camera < 0:
+            raise FacecastError(f"--camera must be 0 or more (not {camera})")
+        return camera
+    return int(video) if video.isdigit() else video
 
-    check_model(model)
-    if video is None:
-        raise FacecastError("--source mediapipe needs --video FILE (or a camera index, e.g. 0)")
-    batch = read_video(int(video) if video.isdigit() else video, model, frames)
-    take = Take.from_frames(
-        batch, meta={"source": "mediapipe", "video": video, "performer": performer}
+
+def _record_video(video, model, output: Path, frames, duration, performer: str) -> None:
+    from facecast.sources.record import record_video
+
+    if isinstance(video, int) and frames is None and duration is None:
+        raise FacecastError("give --duration SECONDS or --frames N for a camera")
+    result = record_video(
+        video, output, model=model, frames=frames, duration=duration,
+        meta={"performer": performer},
+    )  # fmt: skip
+    s = result.stats
+    Console(stderr=True, soft_wrap=True).print(
+        f"{result.frames} frames (mediapipe52), {s['tracked']} with a face -> {result.path}"
     )
-    take.save(output)
-    Console(stderr=True, soft_wrap=True).print(f"{len(take)} frames (mediapipe52) -> {output}")
 
 
 def _listen_video(video, model, duration: float | None) -> None:
     from facecast.channels import get_schema
-    from facecast.sources.mediapipe import check_model, video_frames
+    from facecast.sources.mediapipe import video_frames
 
-    check_model(model)
-    if video is None:
-        raise FacecastError("--source mediapipe needs --video FILE (or a camera index, e.g. 0)")
     names = get_schema("mediapipe52").channels
     con = Console()
     start = time.monotonic()
     n = 0
     with Live(console=con, refresh_per_second=4) as live:
         try:
-            for f in video_frames(int(video) if video.isdigit() else video, model):
+            for f in video_frames(video, model):
                 n += 1
                 top = np.argsort(-np.abs(f.weights))[:6]
                 t = Table(title=f"facecast: mediapipe on {video}")

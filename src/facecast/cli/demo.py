@@ -94,6 +94,48 @@ def _blender(con: Console, take: Path, out: Path) -> None:
         f"take -> {r['blend']}\nrendered with Workbench at 320×240, {r['frames']} frames in "
         f"{r['render_s']:.0f} s -> {r['video']}"
     )
+    direct = run_job(
+        {
+            "take": str(take.resolve()),
+            "render": str((out / "take_direct.mp4").resolve()),
+            "engine": "workbench",
+            "size": [320, 240],
+            "direct": True,
+        }
+    )
+    con.print(
+        f"rendered --direct (the tracker's weights on the shapes, no mapping or rig) in "
+        f"{direct['render_s']:.0f} s -> {direct['video']}"
+    )
+    _judge(con, take, Path(r["video"]), Path(direct["video"]))
+
+
+def _judge(con: Console, take: Path, rig_video: Path, direct_video: Path) -> None:
+    """Re-track both renders with MediaPipe and say what the rig and the mapping cost."""
+    from facecast.cli.evaluation import print_retrack
+    from facecast.errors import FacecastError
+    from facecast.evaluation.retrack import retrack
+
+    try:
+        rig = retrack(rig_video, take)
+        direct = retrack(direct_video, take)
+    except FacecastError as e:  # no MediaPipe here: everything else still ran
+        con.print(f"\n[yellow]judge skipped[/yellow]: {e}")
+        return
+    con.print("\n[bold]the judge[/bold]: the renders re-tracked by MediaPipe's Face Landmarker")
+    print_retrack(con, rig, "rig-driven render (paper mapping)")
+    print_retrack(con, direct, "direct render (no mapping, no rig)")
+
+    def ratio(a, b):
+        return "—" if a is None or not b else f"{a / b:.2f}×"
+
+    r_ratio = ratio(rig.mean_r, direct.mean_r)
+    j_ratio = ratio(rig.jaccard, direct.jaccard)
+    con.print(
+        f"what the control rig and the mapping cost (rig / direct): mean r {r_ratio}, "
+        f"recognised {rig.recognised} / {direct.recognised} of {len(rig.segments)}, J {j_ratio} "
+        "[dim](a tracker's reading, not people's)[/dim]"
+    )
 
 
 def _mapping_errors(con: Console) -> None:

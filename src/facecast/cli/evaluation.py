@@ -181,3 +181,72 @@ def report_cmd(
             f"[{row['ci_low']['mean']:.3f}, {row['ci_high']['mean']:.3f}]"
         )
     con.print("wrote " + ", ".join(str(p) for p in paths))
+
+
+@eval_app.command("retrack")
+def retrack_cmd(
+    video: Path = typer.Argument(..., help="A rendered video of the take (.mp4, .avi, ...)."),
+    reference: Path = typer.Option(
+        ..., "--reference", "-r", help="The take that drove the render (.fctake)."
+    ),
+    labels: Path = typer.Option(
+        None, "--labels", help="CSV start,end,emotion (default: the take's own labels)."
+    ),
+    start: float = typer.Option(0.0, "--start", help="Take time (s) of the video's first frame."),
+    model: Path = typer.Option(
+        None, "--model", help="Another face_landmarker.task (default: the installed one)."
+    ),
+    as_json: bool = typer.Option(False, "--json", help="The full report as JSON on stdout."),
+) -> None:
+    """Judge a rendered take: track every frame with MediaPipe and compare with the take that
+    drove it (faces detected, per-channel r and error, emotions recognised, a virtual
+    respondent's Jaccard — a tracker's reading, not people's)."""
+    from facecast.evaluation.retrack import retrack
+
+    report = retrack(video, reference, model=model, labels=labels, start=start)
+    if as_json:
+        print(json.dumps(report.as_dict(), indent=1))
+        return
+    print_retrack(Console(), report)
+
+
+def print_retrack(con: Console, report, title: str | None = None) -> None:
+    """The judge's summary: detection, channel agreement, recognition, the virtual respondent."""
+    d = report.as_dict()
+    con.print(f"[bold]{title or 'retrack'}[/bold]: {d['video']} against {d['reference']}")
+    mean_r = "—" if d["mean_r"] is None else f"{d['mean_r']:.3f}"
+    con.print(
+        f"  {d['frames']} frames at {d['fps']:g} fps, face detected in {d['detected']:.1%}; "
+        f"mean r over {len(d['channels'])} moving channels {mean_r}"
+    )
+    if d["channels"]:
+        worst = sorted(d["channels"].items(), key=lambda kv: kv[1]["r"])
+        con.print(
+            "  lowest r: "
+            + ", ".join(f"{k} {v['r']:+.2f} (lag {v['lag']:+d})" for k, v in worst[:4])
+            + "; highest: "
+            + ", ".join(f"{k} {v['r']:+.2f}" for k, v in worst[::-1][:3])
+        )
+    if d["labelled"]:
+        t = Table(title="expression recognition (nearest prototype at the apex)")
+        t.add_column("intended")
+        t.add_column("recognised")
+        t.add_column("cosine to intended", justify="right")
+        t.add_column("J (virtual respondent)", justify="right")
+        for seg in d["segments"]:
+            cos = seg.get("cosine", {}).get(seg["emotion"])
+            j = d["jaccard_by_emotion"].get(seg["emotion"])
+            t.add_row(
+                seg["emotion"],
+                seg["recognised"] or f"— ({seg.get('note', '')})",
+                "—" if cos is None else f"{cos:.2f}",
+                "—" if j is None else f"{j:.3f}",
+            )
+        con.print(t)
+        jac = "—" if d["jaccard"] is None else f"{d['jaccard']:.3f}"
+        con.print(
+            f"  recognised {d['recognised']} of {d['labelled']}; virtual respondent J vs the "
+            f"ideal table {jac} [dim](a face tracker's reading, not people's)[/dim]"
+        )
+    for note in d["notes"]:
+        con.print(f"  [yellow]note[/yellow]: {note}")

@@ -46,8 +46,11 @@ class DemoReport:
     authoring: dict
 
 
-def stream_and_record(batch, take_path: Path, speed: float = 4.0) -> tuple[Path, dict]:
-    """Send ``batch`` over loopback as Live Link Face packets and record them into a take."""
+def stream_and_record(
+    batch, take_path: Path, speed: float = 4.0, meta: dict | None = None
+) -> tuple[Path, dict]:
+    """Send ``batch`` over loopback as Live Link Face packets and record them into a take
+    (``meta`` is stored in it besides the performer)."""
     for p in (take_path, journal_path(take_path)):
         p.unlink(missing_ok=True)
     errors: list[Exception] = []
@@ -61,7 +64,10 @@ def stream_and_record(batch, take_path: Path, speed: float = 4.0) -> tuple[Path,
 
         thread = threading.Thread(target=sender, name="facecast-demo-sender")
         thread.start()
-        result = record(rx, take_path, frames=len(batch), duration=60.0, meta={"performer": "demo"})
+        result = record(
+            rx, take_path, frames=len(batch), duration=60.0,
+            meta={"performer": "demo", **(meta or {})},
+        )  # fmt: skip
         thread.join()
     if errors:
         raise errors[0]
@@ -105,7 +111,10 @@ def run_demo(out: str | Path, *, top: int = 4) -> DemoReport:
     out.mkdir(parents=True, exist_ok=True)
     batch, segments = six_emotions()
     perf = write_frames_csv(batch, out / "performance_arkit52.csv")
-    take, stats = stream_and_record(batch, out / "take_livelinkface.fctake")
+    labels = [[round(s.start, 4), round(s.end, 4), s.emotion] for s in segments]  # for the judge
+    take, stats = stream_and_record(
+        batch, out / "take_livelinkface.fctake", meta={"labels": labels}
+    )
     result = retarget_file(take, out / "rig_mhx-panel.csv", "paper")
     authoring = author(take, out)
     frames = result.rig_frames

@@ -20,7 +20,7 @@ from facecast.sources.frame import frames_to_records
 from facecast.sources.transport import Receiver, Stats
 from facecast.takes import JournalWriter, Take, read_journal
 
-__all__ = ["RecordResult", "journal_path", "record"]
+__all__ = ["RecordResult", "journal_path", "record", "record_video"]
 
 
 @dataclass(frozen=True)
@@ -60,15 +60,7 @@ def record(
         No frame arrived, or the journal or take cannot be written.
     """
     out = Path(output)
-    if not out.parent.is_dir():
-        raise FacecastError("the output folder does not exist", file=str(out))
-    jpath = journal_path(out)
-    if jpath.exists():
-        raise FacecastError(
-            "a journal of an earlier recording is in the way (open it with facecast export, "
-            "then remove it)",
-            file=str(jpath),
-        )
+    jpath = _check_output(out)
     journal: JournalWriter | None = None
     schema = None
     count = other = 0
@@ -117,8 +109,26 @@ def record(
             f"no frames received from {receiver.spec.name} on {receiver.host}:{receiver.port}"
             + (f" (last error: {receiver.stats.last_error})" if receiver.stats.last_error else "")
         )
+    return _finish(jpath, out, count, other, receiver.stats.as_dict())
+
+
+def _check_output(out: Path) -> Path:
+    """The journal path for ``out``; the folder must exist and no old journal be in the way."""
+    if not out.parent.is_dir():
+        raise FacecastError("the output folder does not exist", file=str(out))
+    jpath = journal_path(out)
+    if jpath.exists():
+        raise FacecastError(
+            "a journal of an earlier recording is in the way (open it with facecast export, "
+            "then remove it)",
+            file=str(jpath),
+        )
+    return jpath
+
+
+def _finish(jpath: Path, out: Path, count: int, other: int, stats: dict) -> RecordResult:
+    """The closed journal becomes the take (atomically written); the journal is removed."""
     take = read_journal(jpath)
-    stats = receiver.stats.as_dict()
     meta_out = {
         k: v
         for k, v in take.meta.items()
@@ -129,3 +139,47 @@ def record(
     final.save(out)
     jpath.unlink()
     return RecordResult(final, out, count, other, stats)
+
+
+def record_video(
+    video: str | int,
+    output: str | os.PathLike,
+    *,
+    model: str | os.PathLike | None = None,
+    frames: int | None = None,
+    duration: float | None = None,
+    meta: dict | None = None,
+    flush_interval: float = 0.5,
+) -> RecordResult:
+    """Track a video file or camera with MediaPipe and record every frame (with its time) into a
+    take, journaled like a network recording: a crash loses at most ``flush_interval`` seconds.
+
+    Raises
+    ------
+    FacecastError
+        Missing model, unreadable video, no decodable frame, or the take cannot be written.
+    """
+    from facecast.sources.mediapipe import video_frames
+
+    out = Path(output)
+    jpath = _check_output(out)
+    shown = f"camera {video}" if isinstance(video, int) else str(video)
+    info = {"source": "mediapipe", "video": shown, **(meta or {})}
+    journal: JournalWriter | None = None
+    count = tracked = 0
+    try:
+        for f in video_frames(video, model, frames, duration):
+            if journal is None:
+                journal = JournalWriter(
+                    jpath, f.schema, {**info, "source": {"protocol": "mediapipe"}}, flush_interval
+                )
+            journal.append(frames_to_records([f], [time.time()]))
+            count += 1
+            tracked += bool(f.tracked)
+    finally:
+        if journal is not None:
+            journal.close()
+    if journal is None:
+        raise FacecastError("no frames could be decoded from the video", file=shown)
+    stats = {"frames": count, "tracked": tracked, "decode_errors": 0, "drops": 0}
+    return _finish(jpath, out, count, 0, stats)

@@ -1,0 +1,397 @@
+"""The judge: re-track a rendered take with a face tracker and compare what it sees with the take
+that drove the render — an objective stand-in for the paper's human raters (paper §5).
+
+:func:`retrack` tracks every frame of a video with MediaPipe's Face Landmarker
+(:mod:`facecast.sources.mediapipe`) and :func:`compare` sets what it saw against the reference
+take, both as ARKit weights (the reference converted through the channel tables):
+
+- **faces detected**: the fraction of video frames in which the tracker found a face;
+- **per channel**: for each ARKit channel that moves in the reference (peak-to-peak ≥
+  ``move_threshold`` over the part the video covers), Pearson r and the mean absolute error
+  between the tracker's reading and the reference, after the best lag within ±``max_lag`` video
+  frames (the lag that maximises r); the mean r over those channels;
+- **expression recognition**: for each labelled segment (the take's ``labels`` metadata, which
+  the demo writes, or a labels CSV), what the tracker saw at the apex (the mean over the
+  segment's frames whose reference expression is at ≥ 90 % of its peak), minus the tracker's
+  reading of the same face at rest (the median over the frames where the reference is neutral),
+  is compared by cosine over the 52 weights with each emotion's prototype; the nearest is the
+  recognised emotion;
+- **a virtual respondent**: per segment, the intensity of each emotion — the projection of the
+  apex reading onto the prototype, in units of the prototype (clipped to [0, 1]) — becomes a
+  rating on the paper's 0–5 scale; these ratings make the paper's contingency tables (one rating
+  per emotion scale and video), normalised and compared with the ideal table by the generalised
+  Jaccard index with the study's own code (:mod:`facecast.evaluation.tables`). It is a tracker's
+  reading, not people's.
+
+Video frame ``i`` is taken at take time ``start + i / fps`` (the render puts take frame ``k`` at
+``k / fps``). A video that starts later in the take (``start``) or ends before it is accepted and
+said so in ``notes``; one that runs past the take's end is not the take that drove it.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from facecast.channels import conversion_matrix, get_schema
+from facecast.errors import FacecastError
+from facecast.evaluation.design import EKMAN
+from facecast.evaluation.tables import ideal_tables, jaccard, normalise
+from facecast.frames import FrameBatch
+
+__all__ = [
+    "LEVELS",
+    "Label",
+    "RetrackReport",
+    "compare",
+    "read_labels",
+    "reference_arkit",
+    "retrack",
+    "take_labels",
+]
+
+#: The paper's rating scale (0 = not at all … 5 = very much).
+LEVELS = 6
+_ARKIT = "arkit52"
+
+
+@dataclass(frozen=True)
+class Label:
+    """One labelled segment of a take: ``emotion`` shown from ``start`` to ``end`` (seconds)."""
+
+    start: float
+    end: float
+    emotion: str
+
+
+@dataclass
+class RetrackReport:
+    """What the tracker saw in a rendered video, against the take that drove it."""
+
+    frames: int
+    detected: float
+    fps: float
+    start: float
+    covered: tuple[float, float]
+    reference_duration: float
+    mean_r: float | None
+    channels: dict[str, dict]
+    segments: list[dict]
+    jaccard: float | None
+    jaccard_by_emotion: dict[str, float]
+    notes: list[str] = field(default_factory=list)
+    video: str | None = None
+    reference: str | None = None
+    model: dict | None = None
+
+    @property
+    def emotions(self) -> dict[str, str | None]:
+        """Intended → recognised, per labelled segment (a repeated emotion gets ``#2``, …)."""
+        out: dict[str, str | None] = {}
+        for s in self.segments:
+            key, n = s["emotion"], 1
+            while key in out:
+                n += 1
+                key = f"{s['emotion']}#{n}"
+            out[key] = s["recognised"]
+        return out
+
+    @property
+    def recognised(self) -> int:
+        """How many labelled segments the tracker's reading recognised as intended."""
+        return sum(1 for s in self.segments if s["recognised"] == s["emotion"])
+
+    def as_dict(self) -> dict:
+        return {
+            "video": self.video,
+            "reference": self.reference,
+            "frames": self.frames,
+            "detected": self.detected,
+            "fps": self.fps,
+            "start": self.start,
+            "covered": list(self.covered),
+            "reference_duration": self.reference_duration,
+            "mean_r": self.mean_r,
+            "channels": self.channels,
+            "emotions": self.emotions,
+            "recognised": self.recognised,
+            "labelled": len(self.segments),
+            "segments": self.segments,
+            "jaccard": self.jaccard,
+            "jaccard_by_emotion": self.jaccard_by_emotion,
+            "respondent": "virtual: a face tracker's reading (MediaPipe), not people's ratings",
+            "model": self.model,
+            "notes": self.notes,
+        }
+
+
+def _prototypes() -> np.ndarray:
+    """(6, 52) ARKit prototypes in :data:`EKMAN` order."""
+    from facecast.demo.performance import prototypes
+
+    idx = get_schema(_ARKIT).index
+    out = np.zeros((len(EKMAN), len(idx)))
+    for e, name in enumerate(EKMAN):
+        for ch, w in prototypes()[name].items():
+            out[e, idx[ch]] = w
+    return out
+
+
+def reference_arkit(frames: FrameBatch) -> np.ndarray:
+    """A batch's weights as (F, 52) ARKit weights in [0, 1] (through the channel tables)."""
+    w = frames.weights.astype(np.float64) @ conversion_matrix(frames.schema, _ARKIT)
+    return np.clip(w, 0.0, 1.0)
+
+
+def read_labels(path: str | os.PathLike) -> list[Label]:
+    """A labels CSV: header ``start,end,emotion``, one segment a row (seconds, one of the six).
+
+    Raises
+    ------
+    FacecastError
+        Naming the file, row and column of the first bad cell.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text("utf-8-sig")
+    except (OSError, UnicodeDecodeError) as e:
+        raise FacecastError(f"cannot read the labels: {e}", file=str(path)) from e
+    rows = list(csv.reader(text.splitlines()))
+    if not rows or [c.strip().lower() for c in rows[0][:3]] != ["start", "end", "emotion"]:
+        raise FacecastError("the header must be start,end,emotion", file=str(path), row=1)
+    out = []
+    for n, row in enumerate(rows[1:], start=2):
+        if not any(c.strip() for c in row):
+            continue
+        if len(row) < 3:
+            raise FacecastError("needs start,end,emotion", file=str(path), row=n)
+        vals = []
+        for col, cell in zip(("start", "end"), row[:2], strict=True):
+            try:
+                v = float(cell)
+            except ValueError:
+                raise FacecastError(f"{cell!r} is not a number", file=str(path), row=n,
+                                    column=col) from None  # fmt: skip
+            if not np.isfinite(v) or v < 0:
+                raise FacecastError(f"{cell!r} is not a time in seconds", file=str(path), row=n,
+                                    column=col)  # fmt: skip
+            vals.append(v)
+        emotion = row[2].strip().lower()
+        if emotion not in EKMAN:
+            raise FacecastError(f"{row[2]!r} is not one of {', '.join(EKMAN)}", file=str(path),
+                                row=n, column="emotion")  # fmt: skip
+        if vals[1] <= vals[0]:
+            raise FacecastError("end must be after start", file=str(path), row=n, column="end")
+        out.append(Label(vals[0], vals[1], emotion))
+    if not out:
+        raise FacecastError("no labelled segments", file=str(path))
+    return out
+
+
+def take_labels(meta: dict) -> list[Label]:
+    """The labelled segments a take carries in its metadata (``labels``: [start, end, emotion])."""
+    out = []
+    for item in meta.get("labels") or []:
+        try:
+            start, end, emotion = float(item[0]), float(item[1]), str(item[2])
+        except (TypeError, ValueError, IndexError):
+            continue
+        if emotion in EKMAN and end > start:
+            out.append(Label(start, end, emotion))
+    return out
+
+
+def _pearson(a: np.ndarray, b: np.ndarray) -> float:
+    a = a - a.mean()
+    b = b - b.mean()
+    den = np.sqrt((a * a).sum() * (b * b).sum())
+    return float((a * b).sum() / den) if den > 1e-12 else 0.0
+
+
+def _cosine(a: np.ndarray, b: np.ndarray) -> float:
+    den = np.linalg.norm(a) * np.linalg.norm(b)
+    return float(a @ b / den) if den > 1e-12 else 0.0
+
+
+def compare(
+    observed: FrameBatch,
+    reference: FrameBatch,
+    *,
+    fps: float | None = None,
+    start: float = 0.0,
+    labels: list[Label] | None = None,
+    max_lag: int = 5,
+    move_threshold: float = 0.1,
+) -> RetrackReport:
+    """Compare a tracker's reading of a video (``observed``, one frame per video frame) with the
+    ``reference`` frames that drove it (see the module docstring).
+
+    Raises
+    ------
+    FacecastError
+        The video runs past the reference's end, or ``start`` is outside the reference.
+    """
+    n = len(observed)
+    if fps is None:
+        fps = 1.0 / float(np.median(np.diff(observed.time))) if n > 1 else 30.0
+    t_ref = reference.time
+    duration = float(t_ref[-1] - t_ref[0]) if len(reference) else 0.0
+    if not 0.0 <= start <= duration:
+        raise FacecastError(f"--start {start:g} s is outside the take (0 to {duration:.3f} s)")
+    t_video = start + np.arange(n) / fps
+    end = float(t_video[-1]) if n else start
+    if end > duration + 1.5 / fps:
+        raise FacecastError(
+            f"the video is {n} frames at {fps:g} fps ({end - start:.2f} s from {start:g} s) but "
+            f"the take is {duration:.2f} s long: not the take that drove this video"
+        )
+    notes = []
+    if start > 0:
+        notes.append(f"the video starts {start:.2f} s into the take")
+    if end < duration - 1.5 / fps:
+        notes.append(f"the video ends at {end:.2f} s, before the take's end at {duration:.2f} s")
+    names = get_schema(_ARKIT).channels
+    obs = reference_arkit(observed)
+    ref_w = reference_arkit(reference)
+    seen = observed.tracked.astype(bool)
+    detected = float(seen.mean()) if n else 0.0
+    if n and not seen.any():
+        notes.append("the tracker found no face in any frame")
+
+    def ref_at(times: np.ndarray) -> np.ndarray:
+        rel = times + t_ref[0]
+        return np.stack([np.interp(rel, t_ref, ref_w[:, k]) for k in range(len(names))], axis=1)
+
+    lags = range(-max_lag, max_lag + 1)
+    shifted = {lag: ref_at(t_video + lag / fps) for lag in lags}  # reference ahead by lag
+    base = shifted[0]
+    moving = np.flatnonzero(np.ptp(base, axis=0) >= move_threshold) if n else []
+    channels: dict[str, dict] = {}
+    if seen.sum() >= 3:
+        for k in moving:
+            best = None
+            for lag in lags:
+                r = _pearson(obs[seen, k], shifted[lag][seen, k])
+                if best is None or r > best[0] + 1e-12:
+                    mae = float(np.abs(obs[seen, k] - shifted[lag][seen, k]).mean())
+                    best = (r, mae, lag)
+            channels[names[k]] = {"r": round(best[0], 4), "mae": round(best[1], 4),
+                                  "lag": best[2]}  # fmt: skip
+    mean_r = float(np.mean([c["r"] for c in channels.values()])) if channels else None
+    segments, jac, jac_by = _judge(obs, base, seen, t_video, labels or [], notes)
+    return RetrackReport(
+        frames=n,
+        detected=round(detected, 4),
+        fps=float(fps),
+        start=float(start),
+        covered=(float(start), round(end, 4)),
+        reference_duration=round(duration, 4),
+        mean_r=None if mean_r is None else round(mean_r, 4),
+        channels=channels,
+        segments=segments,
+        jaccard=jac,
+        jaccard_by_emotion=jac_by,
+        notes=notes,
+    )
+
+
+def _judge(obs, ref, seen, t_video, labels, notes):
+    """Recognition per labelled segment and the virtual respondent's Jaccard."""
+    protos = _prototypes()
+    expressive = protos.any(axis=0)  # the channels any prototype uses
+    energy = ref[:, expressive].sum(axis=1)
+    rest = seen & (ref[:, expressive].max(axis=1) < 0.05)
+    baseline = np.median(obs[rest], axis=0) if rest.sum() >= 3 else np.zeros(obs.shape[1])
+    if labels and rest.sum() < 3:
+        notes.append("fewer than 3 neutral frames: the tracker's reading is not rest-corrected")
+    counts = np.zeros((1, len(EKMAN), len(EKMAN), LEVELS))
+    segments = []
+    for lab in labels:
+        inside = (t_video >= lab.start) & (t_video <= lab.end)
+        seg = {"emotion": lab.emotion, "start": lab.start, "end": lab.end, "recognised": None}
+        if not inside.any():
+            seg["note"] = "outside the video"
+            segments.append(seg)
+            continue
+        peak = energy[inside].max()
+        apex = inside & (energy >= 0.9 * peak) & seen
+        seg["apex_frames"] = int(apex.sum())
+        if not apex.any():
+            seg["note"] = "no face detected at the apex"
+            segments.append(seg)
+            continue
+        d = obs[apex].mean(axis=0) - baseline
+        cos = [_cosine(d, p) for p in protos]
+        intensity = np.clip(protos @ d / (protos * protos).sum(axis=1), 0.0, 1.0)
+        levels = np.rint(intensity * (LEVELS - 1)).astype(int)
+        e = EKMAN.index(lab.emotion)
+        counts[0, e, np.arange(len(EKMAN)), levels] += 1
+        seg.update(
+            recognised=EKMAN[int(np.argmax(cos))],
+            cosine={name: round(c, 4) for name, c in zip(EKMAN, cos, strict=True)},
+            ratings={name: int(v) for name, v in zip(EKMAN, levels, strict=True)},
+        )
+        segments.append(seg)
+    rated = counts[0].sum(axis=(1, 2)) > 0
+    if not rated.any():
+        return segments, None, {}
+    table, totals = normalise(counts, 0)
+    j = jaccard(table[0], ideal_tables(totals, LEVELS))
+    by = {EKMAN[e]: round(float(j[e]), 4) for e in np.flatnonzero(rated)}
+    return segments, round(float(np.mean(list(by.values()))), 4), by
+
+
+def retrack(
+    video: str | os.PathLike,
+    reference: str | os.PathLike,
+    *,
+    model: str | os.PathLike | None = None,
+    labels: str | os.PathLike | list[Label] | None = None,
+    start: float = 0.0,
+    max_lag: int = 5,
+) -> RetrackReport:
+    """Track every frame of ``video`` and compare with the take ``reference`` that drove it.
+
+    Raises
+    ------
+    FacecastError
+        Missing or unreadable video, take, labels or model (naming the file); a take of another
+        length than the video.
+    """
+    from facecast.sources.mediapipe import model_info, read_video
+    from facecast.takes import load_take
+
+    take = load_take(reference)
+    if isinstance(labels, (str, os.PathLike)):
+        labels = read_labels(labels)
+    elif labels is None:
+        labels = take_labels(take.meta)
+    info = model_info(model)
+    fps = _video_fps(video)
+    observed = read_video(str(video), model)
+    try:
+        report = compare(observed, take.frames, fps=fps, start=start, labels=labels,
+                         max_lag=max_lag)  # fmt: skip
+    except FacecastError as e:
+        raise FacecastError(e.message, file=str(reference)) from None
+    if not labels:
+        report.notes.append("no labelled segments (give --labels CSV): no emotions judged")
+    report.video, report.reference, report.model = str(video), str(reference), info
+    return report
+
+
+def _video_fps(video: str | os.PathLike) -> float:
+    """The video's frame rate as its container states it (30 when it states none)."""
+    from facecast.sources.mediapipe import _import, _open
+
+    cv2 = _import()[0]
+    cap = _open(cv2, str(video))
+    try:
+        fps = cap.get(cv2.CAP_PROP_FPS)
+    finally:
+        cap.release()
+    return float(fps) if fps and 0 < fps < 1000 else 30.0

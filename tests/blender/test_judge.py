@@ -1,0 +1,170 @@
+"""The judge end to end: a take rendered through the bpy wheel (rig-driven and ``--direct``),
+re-tracked by MediaPipe with ``facecast eval retrack``, and the direct render's shape keys checked
+against the take's own weights."""
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from facecast.anim.ops import bake_take
+from facecast.channels import get_schema
+from facecast.demo.performance import six_emotions
+from facecast.takes import Take
+from tests.blender.conftest import VERSIONS, require_assets
+
+FPS = 15.0
+
+
+def _performance():
+    return six_emotions(onset=0.25, apex=0.5, offset=0.25, gap=0.3)  # 8.1 s at 60 fps
+
+
+@pytest.fixture(scope="module")
+def labelled_take(tmp_path_factory):
+    require_assets()
+    batch, segments = _performance()
+    path = tmp_path_factory.mktemp("judge") / "six.fctake"
+    labels = [[s.start, s.end, s.emotion] for s in segments]
+    Take.from_frames(batch, meta={"labels": labels}).save(path)
+    bake_take(path, FPS, "paper")
+    return path
+
+
+def _cli(*args, python=None):
+    env = dict(os.environ)
+    if python is not None:
+        env["FACECAST_BLENDER_PYTHON"] = str(python)
+    return subprocess.run(
+        [sys.executable, "-m", "facecast", *args], capture_output=True, text=True, env=env
+    )
+
+
+@pytest.fixture(scope="module")
+def renders(labelled_take):
+    """The take rendered at 320×240 with Workbench, through the face board and direct (4.5)."""
+    python = VERSIONS["4.5"]
+    if not python.exists():
+        pytest.skip("the bpy 4.5 wheel is not installed (make blender-env)")
+    pytest.importorskip("mediapipe", reason="needs facecast[mediapipe] (make installs it)")
+    out = {}
+    for kind, extra in (("rig", []), ("direct", ["--direct"])):
+        video = labelled_take.with_name(f"{kind}.mp4")
+        proc = _cli("render", str(labelled_take), "-o", str(video), "--size", "320x240", *extra,
+                    python=python)  # fmt: skip
+        assert proc.returncode == 0, proc.stderr
+        out[kind] = video
+    return out
+
+
+def _retrack(video, take, *extra):
+    proc = _cli("eval", "retrack", str(video), "--reference", str(take), "--json", *extra)
+    assert proc.returncode == 0, proc.stderr
+    return json.loads(proc.stdout)
+
+
+# Thresholds, measured on this take (122 frames at 15 fps, 320×240, Workbench, bpy 4.5, the
+# bundled model) on 2026-12-16 and written down with a margin:
+#   rig-driven: detected 1.00, mean r 0.51 over 28 channels, recognised 4 of 6 (happiness,
+#               anger, surprise, sadness), J 0.59;
+#   direct:     detected 1.00, mean r 0.42, recognised 3 of 6 (happiness, surprise, sadness),
+#               J 0.55.
+MEASURED = {
+    "rig": {"detected": 0.95, "mean_r": 0.40, "recognised": 3, "jaccard": 0.50,
+            "must": {"happiness", "surprise", "sadness"}},
+    "direct": {"detected": 0.95, "mean_r": 0.33, "recognised": 2, "jaccard": 0.45,
+               "must": {"happiness", "surprise"}},
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("kind", ["rig", "direct"])
+def test_a_rendered_take_is_judged_end_to_end(renders, labelled_take, kind):
+    d = _retrack(renders[kind], labelled_take)
+    want = MEASURED[kind]
+    assert d["frames"] == 122 and d["fps"] == pytest.approx(FPS)
+    assert d["detected"] >= want["detected"]
+    assert d["mean_r"] >= want["mean_r"]
+    assert d["recognised"] >= want["recognised"] and d["labelled"] == 6
+    assert d["jaccard"] >= want["jaccard"]
+    for emotion in want["must"]:
+        assert d["emotions"][emotion] == emotion, (kind, d["emotions"])
+    # the smile is the clearest signal: the tracker follows it closely on every render
+    assert d["channels"]["mouthSmileLeft"]["r"] > 0.8
+    assert "not people's" in d["respondent"]
+
+
+def test_the_judge_refuses_the_wrong_take_and_says_what_is_short(renders, labelled_take):
+    # a take shorter than the video cannot have driven it
+    batch, _ = six_emotions(onset=0.1, apex=0.1, offset=0.1, gap=0.1)
+    other = labelled_take.with_name("other.fctake")
+    Take.from_frames(batch).save(other)
+    proc = _cli("eval", "retrack", str(renders["rig"]), "--reference", str(other))
+    assert proc.returncode == 1
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and str(other) in lines[0] and "not the take" in lines[0]
+    # the right take: nothing to say
+    assert not _retrack(renders["rig"], labelled_take)["notes"]
+    # a longer take than the video (the video is its first 8.1 s): accepted and said so
+    batch, segments = _performance()
+    longer = six_emotions(onset=0.25, apex=1.5, offset=0.25, gap=0.3)[0]  # 14.1 s
+    long = labelled_take.with_name("long.fctake")
+    Take.from_frames(longer).save(long)
+    d = _retrack(renders["rig"], long, "--labels", _labels_csv(labelled_take, segments))
+    assert any("before the take's end" in n for n in d["notes"]) and d["labelled"] == 6
+
+
+def _labels_csv(take, segments):
+    path = take.with_name("labels.csv")
+    path.write_text(
+        "start,end,emotion\n" + "".join(f"{s.start},{s.end},{s.emotion}\n" for s in segments)
+    )
+    return str(path)
+
+
+def test_direct_render_keys_the_shapes_with_the_takes_weights(blender, labelled_take, tmp_path):
+    """The ``--direct`` scene: every ARKit shape key carries the take's own weight at each frame
+    (oracle: the performance's weights interpolated here with numpy), no board driver left."""
+    out = tmp_path / "direct.blend"
+    proc = _cli("blend", str(labelled_take), "-o", str(out), "--direct", python=blender.python)
+    assert proc.returncode == 0, proc.stderr
+    frames = [0, 17, 30, 61, 95, 110]
+    code = (
+        "import bpy, json, sys; bpy.ops.wm.open_mainfile(filepath=sys.argv[1]); "
+        "body = [o for o in bpy.data.objects if o.get('facecast') == 'body'][0]; "
+        "keys = body.data.shape_keys; out = {}; "
+        "adt = keys.animation_data; "
+        f"frames = {frames!r}\n"
+        "for f in frames:\n"
+        "    bpy.context.scene.frame_set(f)\n"
+        "    out[f] = {kb.name: kb.value for kb in keys.key_blocks[1:]}\n"
+        "print(json.dumps({'values': out, 'drivers': len(adt.drivers)}))"
+    )
+    res = subprocess.run([str(blender.python), "-c", code, str(out)], capture_output=True,
+                         text=True)  # fmt: skip
+    info = json.loads(res.stdout.strip().splitlines()[-1])
+    assert info["drivers"] == 0
+    batch, _ = _performance()
+    arkit = get_schema("arkit52")
+    for f in frames:
+        got = info["values"][str(f)]
+        assert got["mouth-retraction"] == 0.0  # not an ARKit shape: at rest, no board
+        for name in (
+            "mouthSmileLeft",
+            "browDownLeft",
+            "browInnerUp",
+            "jawOpen",
+            "eyeBlinkLeft",
+            "noseSneerRight",
+            "mouthStretchLeft",
+            "tongueOut",
+            "mouthDimpleLeft",
+        ):
+            if name not in got:  # tongueOut/dimple exist only where the data has them
+                continue
+            want = np.interp(f / FPS, batch.time, batch.weights[:, arkit.index[name]])
+            assert got[name] == pytest.approx(want, abs=1e-5), (f, name)
+    # every ARKit shape the CC0 data carries is on the direct character (39 driven + the rest)
+    assert len(info["values"]["0"]) > 45

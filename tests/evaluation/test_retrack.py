@@ -1,0 +1,267 @@
+"""The judge's comparison (``facecast.evaluation.retrack.compare``) on readings built by hand, so
+every figure has an oracle: a reading that is the reference itself, late by a known lag, must
+give r = 1 at that lag; the virtual respondent's Jaccard against the ideal table is
+``m / (12 − m)`` for one rating per scale (``m`` = scales rated as the ideal rates them)."""
+
+import json
+
+import numpy as np
+import pytest
+
+from facecast.channels import get_schema
+from facecast.demo.performance import EMOTIONS, prototypes, six_emotions
+from facecast.errors import FacecastError
+from facecast.evaluation.retrack import Label, compare, read_labels, take_labels
+from facecast.frames import FrameBatch
+
+ARKIT = get_schema("arkit52")
+MP = get_schema("mediapipe52")
+
+
+def _reading(weights_arkit: np.ndarray, fps: float, tracked=None) -> FrameBatch:
+    """What a tracker would report, as mediapipe52 frames (the names are ARKit's)."""
+    w = np.zeros((len(weights_arkit), len(MP)), np.float32)
+    for name, k in ARKIT.index.items():
+        if name in MP.index:
+            w[:, MP.index[name]] = weights_arkit[:, k]
+    n = len(w)
+    return FrameBatch(
+        time=np.arange(n) / fps,
+        weights=w,
+        schema=MP,
+        tracked=np.ones(n, bool) if tracked is None else tracked,
+    )
+
+
+def _at(batch: FrameBatch, t: np.ndarray) -> np.ndarray:
+    return np.stack([np.interp(t, batch.time, batch.weights[:, k]) for k in range(len(ARKIT))], 1)
+
+
+@pytest.fixture(scope="module")
+def performance():
+    batch, segments = six_emotions()  # 60 fps, the demo's take
+    labels = [Label(s.start, s.end, s.emotion) for s in segments]
+    return batch, labels
+
+
+def test_a_late_exact_reading_has_r_1_at_its_lag(performance):
+    ref, labels = performance
+    fps, late = 30.0, 2
+    n = int(ref.time[-1] * fps) + 1
+    t = np.arange(n) / fps
+    obs = _reading(_at(ref, np.clip(t - late / fps, 0, None)), fps)
+    rep = compare(obs, ref, fps=fps, labels=labels)
+    # the moving channels are those the prototypes move by ≥ 0.1, and the blinks
+    expected = {c for p in prototypes().values() for c, w in p.items() if w >= 0.1}
+    expected |= {"eyeBlinkLeft", "eyeBlinkRight"}
+    assert set(rep.channels) == expected
+    for name, c in rep.channels.items():
+        assert c["lag"] == -late, name
+        assert c["r"] > 0.999 and c["mae"] < 1e-3, (name, c)
+    assert rep.detected == 1.0 and rep.mean_r > 0.999
+    assert rep.emotions == {e: e for e in EMOTIONS} and rep.recognised == 6
+    assert not rep.notes
+
+
+def _oracle_jaccard(levels: dict[str, int], intended: str) -> float:
+    m = sum(1 for e, lv in levels.items() if lv == (5 if e == intended else 0))
+    return m / (12 - m)
+
+
+def test_the_virtual_respondent_rates_and_scores_by_hand(performance):
+    ref, labels = performance
+    fps = 30.0
+    t = np.arange(int(ref.time[-1] * fps) + 1) / fps
+    rep = compare(_reading(_at(ref, t), fps), ref, fps=fps, labels=labels)
+    protos = {e: np.array([prototypes()[e].get(c, 0.0) for c in ARKIT.channels]) for e in EMOTIONS}
+    by = {}
+    for seg in rep.segments:
+        e = seg["emotion"]
+        # the apex reading is the prototype itself: the intended scale is rated 5 and every
+        # other scale by how much of its prototype the intended one carries (projection)
+        want = {
+            r: int(np.rint(5 * np.clip(protos[e] @ protos[r] / (protos[r] @ protos[r]), 0, 1)))
+            for r in EMOTIONS
+        }
+        assert seg["ratings"] == want, e
+        assert seg["ratings"][e] == 5
+        by[e] = _oracle_jaccard(want, e)
+        assert rep.jaccard_by_emotion[e] == pytest.approx(by[e], abs=1e-4)
+    assert rep.jaccard == pytest.approx(np.mean(list(by.values())), abs=1e-4)
+
+
+def test_a_blank_eyed_rest_reading_is_subtracted_before_recognition(performance):
+    ref, labels = performance
+    fps = 30.0
+    t = np.arange(int(ref.time[-1] * fps) + 1) / fps
+    w = 0.4 * _at(ref, t)  # a tracker that reads this face's expressions weakly
+    for name in ("eyeLookInLeft", "eyeLookOutRight"):  # the judge reads blank eyes as sideways
+        w[:, ARKIT.index[name]] = 0.75
+    for name, v in prototypes()["sadness"].items():
+        w[:, ARKIT.index[name]] += v  # and a character whose face at rest looks sad
+    rep = compare(_reading(np.clip(w, 0, 1), fps), ref, fps=fps, labels=labels)
+    assert rep.recognised == 6
+    assert "eyeLookInLeft" not in rep.channels  # it does not move in the reference
+
+
+def test_a_video_that_starts_later_and_ends_early_is_aligned_and_said(performance):
+    ref, labels = performance
+    fps, start = 30.0, 3.0
+    t = start + np.arange(150) / fps  # 5 s of the 13.6 s take
+    rep = compare(_reading(_at(ref, t), fps), ref, fps=fps, start=start, labels=labels)
+    assert all(c["lag"] == 0 and c["r"] > 0.999 for c in rep.channels.values())
+    assert rep.covered == (3.0, pytest.approx(3.0 + 149 / 30, abs=1e-3))
+    assert any("starts 3.00 s into" in n for n in rep.notes)
+    assert any("before the take's end" in n for n in rep.notes)
+    # only the segments the video shows are judged; the others say so
+    shown = {s["emotion"]: s for s in rep.segments}
+    assert shown["happiness"].get("note") == "outside the video"
+    assert shown["surprise"]["recognised"] == "surprise"
+
+
+def test_a_video_longer_than_the_take_is_refused(performance):
+    ref, _ = performance
+    n = int(ref.time[-1] * 30) + 10
+    with pytest.raises(FacecastError, match="not the take that drove this video"):
+        compare(_reading(np.zeros((n, len(ARKIT))), 30.0), ref, fps=30.0)
+    with pytest.raises(FacecastError, match="outside the take"):
+        compare(_reading(np.zeros((5, len(ARKIT))), 30.0), ref, fps=30.0, start=99.0)
+
+
+def test_no_face_anywhere_is_detected_0_not_a_crash(performance):
+    ref, labels = performance
+    n = 100
+    obs = _reading(np.zeros((n, len(ARKIT))), 30.0, tracked=np.zeros(n, bool))
+    rep = compare(obs, ref, fps=30.0, labels=labels)
+    d = rep.as_dict()
+    assert d["detected"] == 0.0 and d["mean_r"] is None and d["channels"] == {}
+    assert d["recognised"] == 0 and d["jaccard"] is None
+    assert any("no face" in n for n in d["notes"])
+    json.dumps(d)  # the report is JSON as it is
+
+
+def test_frames_without_a_face_are_left_out_of_r(performance):
+    ref, labels = performance
+    fps = 30.0
+    t = np.arange(int(ref.time[-1] * fps) + 1) / fps
+    tracked = np.ones(len(t), bool)
+    tracked[::3] = False  # a third of the frames: no face, zero weights
+    w = _at(ref, t)
+    w[~tracked] = 0.0
+    rep = compare(_reading(w, fps, tracked), ref, fps=fps, labels=labels)
+    assert rep.detected == pytest.approx(tracked.mean(), abs=1e-4)
+    assert rep.mean_r > 0.999 and rep.recognised == 6
+
+
+def test_labels_csv(tmp_path):
+    p = tmp_path / "labels.csv"
+    p.write_text("start,end,emotion\n0.5,2,happiness\n\n3,4.5,Fear\n")
+    assert read_labels(p) == [Label(0.5, 2.0, "happiness"), Label(3.0, 4.5, "fear")]
+    for text, where in [
+        ("begin,end,emotion\n", "row 1"),
+        ("start,end,emotion\n1,x,anger\n", "row 2, column 'end'"),
+        ("start,end,emotion\n1,2,joy\n", "row 2, column 'emotion'"),
+        ("start,end,emotion\n2,1,anger\n", "row 2, column 'end'"),
+        ("start,end,emotion\nnan,1,anger\n", "row 2, column 'start'"),
+        ("start,end,emotion\n", "no labelled segments"),
+    ]:
+        p.write_text(text)
+        with pytest.raises(FacecastError) as e:
+            read_labels(p)
+        assert str(e.value).startswith(str(p)) and where in str(e.value), str(e.value)
+
+
+def test_take_labels_skip_what_is_not_a_segment():
+    meta = {"labels": [[0, 1, "anger"], [2, 1, "fear"], ["x", 3, "joy"], [1, 2], None]}
+    assert take_labels(meta) == [Label(0.0, 1.0, "anger")]
+    assert take_labels({}) == []
+
+
+# ---- the command, on real videos (MediaPipe and the bundled model, installed by make) ----
+
+
+def _cli(*args):
+    import subprocess
+    import sys
+
+    return subprocess.run(
+        [sys.executable, "-m", "facecast", "eval", "retrack", *map(str, args)],
+        capture_output=True, text=True,
+    )  # fmt: skip
+
+
+@pytest.fixture()
+def grey(tmp_path):
+    cv2 = pytest.importorskip("cv2", reason="needs facecast[mediapipe]")
+    pytest.importorskip("mediapipe", reason="needs facecast[mediapipe]")
+    from facecast.sources.mediapipe import find_model
+
+    try:
+        find_model()
+    except FacecastError as e:
+        pytest.skip(str(e))
+    path = tmp_path / "grey.mp4"
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), 30, (160, 120))
+    for i in range(30):
+        writer.write(np.full((120, 160, 3), 40 + i, np.uint8))
+    writer.release()
+    from facecast.takes import Take
+
+    batch, segments = six_emotions()
+    take = tmp_path / "take.fctake"
+    Take.from_frames(batch, meta={"labels": [[s.start, s.end, s.emotion] for s in segments]}).save(
+        take
+    )
+    return path, take
+
+
+def test_a_video_without_a_face_reports_detected_0(grey):
+    video, take = grey
+    proc = _cli(video, "--reference", take, "--json")
+    assert proc.returncode == 0, proc.stderr
+    d = json.loads(proc.stdout)
+    assert d["frames"] == 30 and d["detected"] == 0.0 and d["mean_r"] is None
+    assert d["recognised"] == 0 and d["jaccard"] is None
+    for key in ("frames", "detected", "mean_r", "channels", "emotions", "recognised", "jaccard"):
+        assert key in d
+    assert d["model"]["bundled"] is True
+    human = _cli(video, "--reference", take)
+    assert human.returncode == 0 and "face detected in 0.0%" in human.stdout
+
+
+@pytest.mark.parametrize(
+    "args, where",
+    [
+        (["{tmp}/corrupt.mp4", "--reference", "{take}"], "{tmp}/corrupt.mp4"),
+        (["{tmp}/missing.mp4", "--reference", "{take}"], "{tmp}/missing.mp4"),
+        (["{video}", "--reference", "{tmp}/missing.fctake"], "{tmp}/missing.fctake"),
+        (["{video}", "--reference", "{tmp}/corrupt.mp4"], "{tmp}/corrupt.mp4"),
+        (["{video}", "--reference", "{take}", "--model", "{tmp}/no.task"], "{tmp}/no.task"),
+        (["{video}", "--reference", "{take}", "--labels", "{tmp}/bad.csv"], "{tmp}/bad.csv"),
+        (["{video}", "--reference", "{short}"], "{short}"),
+    ],
+)
+def test_bad_input_is_one_line_naming_the_file(grey, tmp_path, args, where):
+    video, take = grey
+    (tmp_path / "corrupt.mp4").write_bytes(b"\x00\x00\x00\x18ftypmp42" + bytes(range(256)) * 4)
+    (tmp_path / "bad.csv").write_text("start,end,emotion\n0,1,boredom\n")
+    from facecast.takes import Take
+
+    batch, _ = six_emotions()
+    short = tmp_path / "short.fctake"
+    Take.from_frames(batch.select(slice(0, 30))).save(short)  # 0.48 s, the video is 1 s
+    subst = {"{tmp}": str(tmp_path), "{take}": str(take), "{video}": str(video),
+             "{short}": str(short)}  # fmt: skip
+
+    def fill(a):
+        for k, v in subst.items():
+            a = a.replace(k, v)
+        return a
+
+    before = sorted(p.name for p in tmp_path.iterdir())
+    proc = _cli(*map(fill, args))
+    assert proc.returncode == 1, proc.stdout
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and fill(where) in lines[0], proc.stderr
+    assert "Traceback" not in proc.stderr and not proc.stdout
+    assert sorted(p.name for p in tmp_path.iterdir()) == before  # nothing written
