@@ -31,9 +31,7 @@ def test_bake_direct_is_the_weights_themselves_converted_and_held():
     w = np.zeros((5, 51))
     fs = {"JawOpen": 19}
     w[:, fs["JawOpen"]] = [0.0, 0.4, 0.8, 0.1, 0.2]
-    b = FrameBatch(
-        time=np.arange(5) / 60, weights=w, schema="faceshift51", tracked=[1, 1, 1, 0, 0]
-    )
+    b = FrameBatch(time=np.arange(5) / 60, weights=w, schema="faceshift51", tracked=[1, 1, 1, 0, 0])
     frames, values, names = bake_direct(Take.from_frames(b), fps=120)
     assert names[:3] == ("browDownLeft", "browDownRight", "browInnerUp")  # arkit52 order
     jaw = values[:, names.index("jawOpen")]
