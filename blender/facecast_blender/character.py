@@ -30,6 +30,31 @@ def _mesh(name: str, vertices, loops, loop_start, loop_total) -> bpy.types.Mesh:
     return me
 
 
+COLOUR = "facecast_colour"
+
+
+def paint(ob, colours, name: str, roughness: float = 0.55) -> None:
+    """Give ``ob`` its per-vertex colours (linear RGBA) as the active colour attribute, which
+    Workbench shows (colour type *Attribute*), and a material that renders them in EEVEE and
+    Cycles (Color Attribute → Principled BSDF base colour)."""
+    me = ob.data
+    attr = me.color_attributes.new(COLOUR, "FLOAT_COLOR", "POINT")
+    attr.data.foreach_set("color", np.asarray(colours, np.float32).ravel())
+    me.color_attributes.active_color = attr
+    if hasattr(me.color_attributes, "render_color_index"):
+        me.color_attributes.render_color_index = me.color_attributes.active_color_index
+    mat = bpy.data.materials.new(name)
+    mat.use_nodes = True
+    nodes = mat.node_tree.nodes
+    bsdf = next(n for n in nodes if n.type == "BSDF_PRINCIPLED")
+    col = nodes.new("ShaderNodeVertexColor")
+    col.layer_name = COLOUR
+    mat.node_tree.links.new(col.outputs["Color"], bsdf.inputs["Base Color"])
+    bsdf.inputs["Roughness"].default_value = roughness
+    mat.diffuse_color = (*np.asarray(colours, np.float32)[:, :3].mean(axis=0), 1.0)
+    me.materials.append(mat)
+
+
 def _armature(scene_desc, name: str, collection) -> bpy.types.Object:
     arm = bpy.data.armatures.new(name)
     ob = bpy.data.objects.new(name, arm)
@@ -122,6 +147,8 @@ def build_character(scene_desc, name: str = "facecast", collection=None):
     body = bpy.data.objects.new(f"{name}_body", me)
     body[TAG] = "body"
     collection.objects.link(body)
+    if getattr(scene_desc, "colours", None) is not None:
+        paint(body, scene_desc.colours, f"{name}_skin")
     body.shape_key_add(name="Basis", from_mix=False)
     for s, shape in enumerate(scene_desc.shapes):
         kb = body.shape_key_add(name=shape, from_mix=False)
@@ -149,6 +176,8 @@ def build_character(scene_desc, name: str = "facecast", collection=None):
         eme = _mesh(f"{name}_eye_{side}", v, loops, start, total)
         eye = bpy.data.objects.new(f"{name}_eye_{side}", eme)
         eye[TAG] = f"eye_{side}"
+        if side in getattr(scene_desc, "eye_colours", {}):
+            paint(eye, scene_desc.eye_colours[side], f"{name}_eye_{side}", roughness=0.1)
         collection.objects.link(eye)
         bone = f"Eye_{side}"
         if bone in arm.data.bones:

@@ -69,6 +69,7 @@ def frame_face(scene, body=None) -> None:
     if scene.world is None:
         scene.world = bpy.data.worlds.new("facecast")
     scene.world.color = (0.05, 0.05, 0.06)
+    scene.display.shading.color_type = "VERTEX"  # Workbench shows the painted colours
 
 
 def render_frames(scene, folder: Path, engine: str, size=(640, 480), frames=None) -> list[Path]:
@@ -77,6 +78,8 @@ def render_frames(scene, folder: Path, engine: str, size=(640, 480), frames=None
     scene.render.resolution_x, scene.render.resolution_y = size
     scene.render.resolution_percentage = 100
     scene.render.image_settings.file_format = "PNG"
+    if engine == "workbench":  # the painted skin, brows, lips and eyes (colour attributes)
+        scene.display.shading.color_type = "VERTEX"
     if engine == "cycles":
         scene.cycles.samples = 16
         scene.cycles.device = "CPU"

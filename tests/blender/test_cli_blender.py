@@ -3,6 +3,7 @@
 import json
 import subprocess
 
+import numpy as np
 import pytest
 
 from facecast.anim.ops import bake_take
@@ -95,3 +96,38 @@ def test_bad_input_is_one_line_and_writes_nothing(blender, short_take, tmp_path,
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and message in lines[0] and "Traceback" not in proc.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["raw.fctake"]
+
+
+def test_the_scene_has_painted_skin_brows_and_eyes(blender, short_take, tmp_path):
+    """The .blend carries the core's colours (skin, brows, lips; iris and pupil) as colour
+    attributes that Workbench shows, and materials that render them in EEVEE and Cycles."""
+    from facecast.character import FaceModel
+    from facecast.character.scene import character_scene
+    from facecast.rig.model import load_rig
+
+    out = tmp_path / "look.blend"
+    assert _cli(blender, "blend", str(short_take), "-o", str(out)).returncode == 0
+    code = (
+        "import bpy, json, sys; bpy.ops.wm.open_mainfile(filepath=sys.argv[1]); out = {}\n"
+        "for o in bpy.data.objects:\n"
+        "    tag = o.get('facecast')\n"
+        "    if o.type != 'MESH' or tag is None: continue\n"
+        "    a = o.data.color_attributes.active_color\n"
+        "    n = len(a.data); c = [0.0] * (4 * n); a.data.foreach_get('color', c)\n"
+        "    m = o.data.materials[0]\n"
+        "    link = any(l.from_node.type == 'VERTEX_COLOR' and l.to_socket.name == 'Base Color'"
+        " for l in m.node_tree.links)\n"
+        "    out[tag] = {'name': a.name, 'colours': c, 'linked': link}\n"
+        "out['color_type'] = bpy.context.scene.display.shading.color_type\n"
+        "print(json.dumps(out))"
+    )
+    res = subprocess.run([str(blender.python), "-c", code, str(out)], capture_output=True,
+                         text=True)  # fmt: skip
+    info = json.loads(res.stdout.strip().splitlines()[-1])
+    assert info["color_type"] == "VERTEX"
+    want = character_scene(FaceModel.load(), load_rig("mhx-panel"))
+    for tag, colours in [("body", want.colours), ("eye_L", want.eye_colours["L"]),
+                         ("eye_R", want.eye_colours["R"])]:  # fmt: skip
+        got = info[tag]
+        assert got["name"] == "facecast_colour" and got["linked"], tag
+        np.testing.assert_allclose(np.reshape(got["colours"], (-1, 4)), colours, atol=1e-6)

@@ -103,8 +103,11 @@ class CharacterScene:
     loop_start, loop_total : (P,) int32 — each polygon's first corner and corner count
     shapes : tuple of str — the shape keys, in order
     shape_offsets : (S, B, 3) float32 — per-vertex offsets of each shape
-    eyes : {"L"|"R": (vertices (E, 3), loops, loop_start, loop_total)}
+    eyes : {"L"|"R": (vertices (E, 3), loops, loop_start, loop_total)} — eyeballs with an iris
     head_weights : (B,) float32 — skin weight of each body vertex to the neck bone
+    colours : (B, 4) float32 — linear RGBA per body vertex (skin, eyebrows, lips;
+        :mod:`facecast.character.look`)
+    eye_colours : {"L"|"R": (E, 4) float32} — sclera, iris and pupil per eye vertex
     bones : tuple of BoneSpec
     drivers : tuple of ShapeDriver
     targets : {rig channel: ChannelTarget}
@@ -123,6 +126,8 @@ class CharacterScene:
     drivers: tuple[ShapeDriver, ...]
     targets: dict[str, ChannelTarget]
     credits: str = ""
+    colours: np.ndarray | None = None
+    eye_colours: dict[str, np.ndarray] = field(default_factory=dict)
 
     def shape_weights(self, values: np.ndarray) -> np.ndarray:
         """(F, C) rig values → (F, S) shape-key values, as the drivers compute them."""
@@ -279,7 +284,14 @@ def character_scene(
         idx, d = a.shape(name)
         ok = where[idx] >= 0
         offsets[s, where[idx[ok]]] = d[ok]
-    eyes = {side: _submesh(a.vertices, a.faces, a.eye_indices[side]) for side in ("L", "R")}
+    from facecast.character.look import eyeball, skin_colours
+
+    eyes, eye_colours = {}, {}
+    for k, side in enumerate(("L", "R")):
+        centre = a.eye_centres[k]
+        radius = float(np.linalg.norm(a.vertices[a.eye_indices[side]] - centre, axis=1).mean())
+        *mesh, eye_colours[side] = eyeball(centre, radius)
+        eyes[side] = tuple(mesh)
     board = board_scene(rig, a.head_pivot, a.eye_centres, driven)
     return CharacterScene(
         rig=rig,
@@ -295,4 +307,6 @@ def character_scene(
         drivers=board.drivers,
         targets=board.targets,
         credits=str(a.info.get("credits", "")),
+        colours=skin_colours(a),
+        eye_colours=eye_colours,
     )

@@ -1,0 +1,139 @@
+"""How the character looks, as plain arrays: eyeballs with an iris and a pupil, and skin colours
+with eyebrows and lips painted on the CC0 mesh (no ``bpy``).
+
+The hm08 helper eyeballs have 72 vertices each, too few to carry an iris, and the CC0 data has no
+eyebrow asset. So :func:`eyeball` builds a finer sphere at each helper eye's centre and radius
+(its pole on the character's forward axis, −Y) coloured sclera → limbal ring → iris → pupil, and
+:func:`skin_colours` colours the body's vertices: a skin tone, the eyebrows (the vertices the
+brow shapes move, in a band above each eye, darkest along the brow's centre line), and the lips
+(the vertices the lip-roll shapes move, below the nose). Colours are per vertex, linear RGBA in
+[0, 1], so they follow every shape key; Workbench shows them as the colour attribute, and EEVEE
+and Cycles through a material that reads the attribute.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["EYE_COLOURS", "SKIN", "eyeball", "skin_colours"]
+
+#: Linear RGB (Blender's scene-linear) of the painted regions.
+SKIN = (0.62, 0.40, 0.30)
+BROW = (0.035, 0.022, 0.015)
+LIPS = (0.50, 0.20, 0.18)
+EYE_COLOURS = {
+    "sclera": (0.80, 0.78, 0.74),
+    "limbus": (0.05, 0.035, 0.025),
+    "iris": (0.16, 0.09, 0.04),
+    "pupil": (0.004, 0.004, 0.004),
+}
+#: Angular radii (degrees from the eye's forward axis) of the pupil, iris and limbal ring.
+PUPIL_DEG, IRIS_DEG, LIMBUS_DEG = 11.0, 27.0, 31.0
+#: A lip vertex is one its lip's roll shape moves by at least this share of its largest move.
+LIP_SHARE = 0.5
+
+
+def eyeball(centre, radius: float, rings: int = 24, segments: int = 32):
+    """A UV sphere at ``centre`` whose pole looks along −Y, with per-vertex colours.
+
+    Returns
+    -------
+    vertices (V, 3) float32, loops (L,) int64, loop_start (P,), loop_total (P,), colours (V, 4)
+    """
+    centre = np.asarray(centre, np.float64)
+    # polar angle from the forward pole: rings every 3° over the cornea (a round pupil and iris),
+    # coarser behind it
+    front_rings = np.arange(3.0, 40.0, 3.0)
+    theta = np.radians(
+        np.concatenate([[0.0], front_rings, np.linspace(45.0, 180.0, max(rings - 12, 4))])
+    )
+    phi = np.linspace(0.0, 2 * np.pi, segments, endpoint=False)
+    th, ph = np.meshgrid(theta[1:-1], phi, indexing="ij")
+    # forward is −Y; x and z span the cross-section
+    ring = np.stack(
+        [np.sin(th) * np.cos(ph), -np.cos(th), np.sin(th) * np.sin(ph)], axis=-1
+    ).reshape(-1, 3)
+    verts = np.vstack([[0.0, -1.0, 0.0], ring, [0.0, 1.0, 0.0]]) * radius + centre
+    n_ring = len(theta) - 2
+    front, back = 0, len(verts) - 1
+
+    def vid(r, s):
+        return 1 + r * segments + (s % segments)
+
+    polys = []  # wound so that every polygon faces outwards
+    for s in range(segments):
+        polys.append([front, vid(0, s), vid(0, s + 1)])
+    for r in range(n_ring - 1):
+        for s in range(segments):
+            polys.append([vid(r, s), vid(r + 1, s), vid(r + 1, s + 1), vid(r, s + 1)])
+    for s in range(segments):
+        polys.append([vid(n_ring - 1, s + 1), vid(n_ring - 1, s), back])
+    loops = np.concatenate([np.asarray(p, np.int64) for p in polys])
+    total = np.array([len(p) for p in polys], np.int64)
+    start = np.concatenate([[0], np.cumsum(total)[:-1]]).astype(np.int64)
+    angle = np.degrees(np.arccos(np.clip(-(verts[:, 1] - centre[1]) / radius, -1, 1)))
+    colours = np.empty((len(verts), 4), np.float32)
+    colours[:] = (*EYE_COLOURS["sclera"], 1.0)
+    colours[angle < LIMBUS_DEG, :3] = EYE_COLOURS["limbus"]
+    colours[angle < IRIS_DEG, :3] = EYE_COLOURS["iris"]
+    colours[angle < PUPIL_DEG, :3] = EYE_COLOURS["pupil"]
+    return verts.astype(np.float32), loops, start, total, colours
+
+
+def _moved(assets, names, body_index: np.ndarray) -> np.ndarray:
+    """Per body vertex, the largest displacement (m) any of the shapes ``names`` gives it."""
+    where = np.full(len(assets.vertices), -1, np.int64)
+    where[body_index] = np.arange(len(body_index))
+    out = np.zeros(len(body_index))
+    for name in names:
+        if name not in assets.shape_names:
+            continue
+        idx, d = assets.shape(name)
+        ok = where[idx] >= 0
+        np.maximum.at(out, where[idx[ok]], np.linalg.norm(d[ok], axis=1))
+    return out
+
+
+def skin_colours(assets, body_index: np.ndarray | None = None) -> np.ndarray:
+    """(B, 4) linear RGBA per body vertex: skin, eyebrows and lips.
+
+    Eyebrows: the vertices the brow shapes move by at least 35 % of their largest displacement,
+    within a band from 0.55 to 1.9 eye radii above each eye centre and 0.2 to 2.4 eye radii out
+    from the eye's inner side, in front of the eye; darkest along the band's centre line. Lips:
+    the vertices the lip-roll shapes move by at least 40 % of their largest displacement, below
+    the nose (under the eyes by 2.6 eye radii).
+    """
+    body_index = assets.body if body_index is None else body_index
+    v = assets.vertices[body_index].astype(np.float64)
+    out = np.empty((len(v), 4), np.float32)
+    out[:] = (*SKIN, 1.0)
+    radius = float(
+        np.linalg.norm(
+            assets.vertices[assets.eye_indices["L"]] - assets.eye_centres[0], axis=1
+        ).mean()
+    )
+    brow_moved = _moved(
+        assets, ["browDownLeft", "browDownRight", "browOuterUpLeft", "browOuterUpRight",
+                 "browInnerUp"], body_index,
+    )  # fmt: skip
+    brow = np.zeros(len(v))
+    for centre in assets.eye_centres:
+        up = (v[:, 2] - centre[2]) / radius
+        out_x = np.abs(v[:, 0]) / radius - (abs(centre[0]) / radius - 1.0)
+        front = v[:, 1] < centre[1]
+        band = (up > 0.55) & (up < 1.9) & (out_x > 0.2) & (out_x < 2.4) & front
+        # the brow arches: its centre line rises towards the middle of the eye
+        mid = 1.15 + 0.25 * np.cos(np.clip((out_x - 1.2) / 1.2, -1, 1) * np.pi / 2)
+        core = np.clip(1.0 - np.abs(up - mid) / 0.6, 0.0, 1.0)
+        brow = np.maximum(brow, np.where(band, core, 0.0))
+    brow *= brow_moved >= 0.35 * brow_moved.max()
+    below = v[:, 2] < assets.eye_centres[:, 2].mean() - 2.6 * radius
+    lips = np.zeros(len(v), bool)
+    for name in ("mouthRollUpper", "mouthRollLower"):  # each lip by its own roll shape
+        moved = _moved(assets, [name], body_index)
+        lips |= moved >= LIP_SHARE * moved.max()
+    lips &= below & (v[:, 1] < assets.eye_centres[0, 1])
+    t = np.clip(brow * 1.6, 0.0, 1.0)[:, None]
+    out[:, :3] = out[:, :3] * (1 - t) + np.asarray(BROW) * t
+    out[lips, :3] = 0.5 * out[lips, :3] + 0.5 * np.asarray(LIPS)  # a tint, not paint
+    return out

@@ -1,0 +1,91 @@
+"""How the character looks (``facecast.character.look``): eyes with an iris and a pupil that look
+forward, eyebrows above the eyes where the brow shapes move, lips below the nose."""
+
+import numpy as np
+import pytest
+
+from facecast.character.look import (
+    BROW,
+    EYE_COLOURS,
+    IRIS_DEG,
+    PUPIL_DEG,
+    SKIN,
+    eyeball,
+    skin_colours,
+)
+
+
+def test_the_eyeball_is_a_closed_sphere_with_its_pupil_forward():
+    centre, radius = np.array([0.03, -0.12, 0.73]), 0.015
+    v, loops, start, total, colours = eyeball(centre, radius)
+    np.testing.assert_allclose(np.linalg.norm(v - centre, axis=1), radius, rtol=1e-5)
+    # closed: every edge is shared by exactly two polygons
+    edges = {}
+    for s, t in zip(start, total, strict=True):
+        poly = loops[s : s + t]
+        for a, b in zip(poly, np.roll(poly, -1), strict=True):
+            key = (min(a, b), max(a, b))
+            edges[key] = edges.get(key, 0) + 1
+    assert set(edges.values()) == {2}
+    # the polygons face outwards (Newell normals point away from the centre)
+    for s, t in zip(start[:40], total[:40], strict=True):
+        p = v[loops[s : s + t]].astype(np.float64)
+        n = np.cross(p - p.mean(0), np.roll(p, -1, axis=0) - p.mean(0)).sum(0)
+        assert n @ (p.mean(0) - centre) > 0
+    # colours by the angle from the forward axis (−Y), computed here from the vertices
+    angle = np.degrees(np.arccos(np.clip(-(v[:, 1] - centre[1]) / radius, -1, 1)))
+    pupil = angle < PUPIL_DEG - 0.5
+    assert pupil.sum() >= 33  # the pole and the first ring
+    np.testing.assert_allclose(colours[pupil, :3], [EYE_COLOURS["pupil"]] * pupil.sum(), atol=1e-6)
+    iris = (angle > PUPIL_DEG + 0.5) & (angle < IRIS_DEG - 0.5)
+    assert iris.sum() >= 3 * 32  # at least three rings of the 32-segment sphere
+    np.testing.assert_allclose(colours[iris, :3], [EYE_COLOURS["iris"]] * iris.sum(), atol=1e-6)
+    back = angle > 90
+    np.testing.assert_allclose(colours[back, :3], [EYE_COLOURS["sclera"]] * back.sum(), atol=1e-6)
+    assert (colours[:, 3] == 1).all()
+
+
+def test_brows_lie_above_the_eyes_and_move_with_the_brow_shapes(model):
+    a = model.assets
+    v = a.vertices[a.body]
+    colours = skin_colours(a)
+    assert colours.shape == (len(a.body), 4)
+    dark = colours[:, :3].sum(1) < 0.5 * sum(SKIN)  # at least half-way from skin to brow
+    assert dark.sum() >= 16  # measured 24 (the hm08 brow region is coarse)
+    assert colours[dark, :3].min() == pytest.approx(min(BROW), abs=1e-6)
+    # above each eye centre, in front of the eyes, within the head's width
+    eye_z, eye_y = a.eye_centres[:, 2].mean(), a.eye_centres[:, 1].mean()
+    assert (v[dark, 2] > eye_z + 0.005).all() and (v[dark, 2] < eye_z + 0.035).all()
+    assert (v[dark, 1] < eye_y).all()
+    left, right = (v[dark, 0] > 0).sum(), (v[dark, 0] < 0).sum()
+    assert abs(left - right) <= 0.2 * max(left, right)  # both brows, near symmetric
+    # every brow vertex is one the brow shapes move (so the brows move with them)
+    where = {int(b): i for i, b in enumerate(a.body)}
+    moved = set()
+    for name in ("browDownLeft", "browDownRight", "browInnerUp", "browOuterUpLeft",
+                 "browOuterUpRight"):  # fmt: skip
+        idx, _ = a.shape(name)
+        moved |= {where[int(i)] for i in idx if int(i) in where}
+    assert set(np.flatnonzero(dark)) <= moved
+    # the rest of the face is skin, except the lips (below the nose)
+    painted = np.abs(colours[:, :3] - SKIN).max(1) > 1e-6
+    red = colours[:, 0] / colours[:, 1] > 1.7  # skin and brow blends are 1.55-1.6, the lips 1.87
+    assert (painted == (red | (colours[:, :3].sum(1) < sum(SKIN) - 1e-6))).all()
+    lips = painted & red
+    assert lips.sum() > 20 and (v[lips, 2] < eye_z - 0.03).all()
+
+
+def test_the_scene_carries_the_colours(model):
+    from facecast.character.scene import character_scene
+    from facecast.rig.model import load_rig
+
+    scene = character_scene(model, load_rig("mhx-panel"))
+    assert scene.colours.shape == (len(scene.vertices), 4)
+    for side in ("L", "R"):
+        v = scene.eyes[side][0]
+        assert scene.eye_colours[side].shape == (len(v), 4)
+        centre = model.assets.eye_centres[0 if side == "L" else 1]
+        # the pupil is the eye's most forward point (−Y)
+        front = np.argmin(v[:, 1])
+        assert np.linalg.norm(v[front] - centre) == pytest.approx(0.01495, abs=2e-4)
+        np.testing.assert_allclose(scene.eye_colours[side][front, :3], EYE_COLOURS["pupil"])
