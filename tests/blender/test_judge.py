@@ -68,15 +68,16 @@ def _retrack(video, take, *extra):
 
 # Thresholds, measured on this take (122 frames at 15 fps, 320×240, Workbench, bpy 4.5, the
 # bundled model) on 2026-12-16 and written down with a margin:
-#   rig-driven: detected 1.00, mean r 0.57 over 28 channels, recognised 5 of 6 (fear missed),
-#               J 0.64;
-#   direct:     detected 1.00, mean r 0.48, recognised 5 of 6 (anger missed), J 0.62.
-# (Before the painted eyes, brows and lips: rig 0.51, 4 of 6, J 0.59; direct 0.42, 3 of 6.)
+#   rig-driven: detected 1.00, mean r 0.61 over 28 channels, recognised 5 of 6 (fear read as
+#               happiness), J 0.71;
+#   direct:     detected 1.00, mean r 0.48, recognised 5 of 6 (fear read as sadness), J 0.64.
+# (The grey character before painted eyes, brows, lips, lashes and teeth: rig 0.51, 4 of 6,
+# J 0.59; direct 0.42, 3 of 6, J 0.55.)
 MEASURED = {
-    "rig": {"detected": 0.95, "mean_r": 0.50, "recognised": 4, "jaccard": 0.57,
+    "rig": {"detected": 0.95, "mean_r": 0.53, "recognised": 4, "jaccard": 0.62,
             "must": {"happiness", "anger", "disgust", "surprise", "sadness"}},
-    "direct": {"detected": 0.95, "mean_r": 0.42, "recognised": 4, "jaccard": 0.55,
-               "must": {"happiness", "disgust", "surprise", "fear", "sadness"}},
+    "direct": {"detected": 0.95, "mean_r": 0.42, "recognised": 4, "jaccard": 0.56,
+               "must": {"happiness", "anger", "disgust", "surprise", "sadness"}},
 }  # fmt: skip
 
 

@@ -89,3 +89,36 @@ def test_the_scene_carries_the_colours(model):
         front = np.argmin(v[:, 1])
         assert np.linalg.norm(v[front] - centre) == pytest.approx(0.01495, abs=2e-4)
         np.testing.assert_allclose(scene.eye_colours[side][front, :3], EYE_COLOURS["pupil"])
+
+
+def test_lashes_teeth_and_tongue_come_with_the_body_and_follow_the_face_units(model):
+    from facecast.character.look import LASHES, TEETH, TONGUE
+    from facecast.character.scene import character_scene
+    from facecast.rig.model import load_rig
+
+    a = model.assets
+    assert {k: len(v) for k, v in a.parts.items()} == {"lashes": 122, "teeth": 136, "tongue": 226}
+    # the lashes kept are the upper lids' (above each eye's centre)
+    lash = a.vertices[a.parts["lashes"]]
+    side = np.where(lash[:, 0] > 0, 0, 1)
+    assert (lash[:, 2] >= a.eye_centres[side, 2]).all()
+    scene = character_scene(model, load_rig("mhx-panel"))
+    n_body = len(a.body)
+    assert len(scene.vertices) == n_body + 122 + 136 + 226
+    order = np.concatenate([a.body, a.parts["lashes"], a.parts["teeth"], a.parts["tongue"]])
+    np.testing.assert_allclose(scene.vertices, a.vertices[order], atol=1e-7)
+    for part, colour in (("lashes", LASHES), ("teeth", TEETH), ("tongue", TONGUE)):
+        rows = np.isin(order, a.parts[part])
+        np.testing.assert_allclose(scene.colours[rows, :3], [colour] * rows.sum(), atol=1e-6)
+    # jawOpen moves the lower teeth and the tongue in the scene exactly as the CC0 target does
+    s = scene.shapes.index("jawOpen")
+    idx, d = a.shape("jawOpen")
+    pos = {int(v): i for i, v in enumerate(order)}
+    moved = [(pos[int(i)], dd) for i, dd in zip(idx, d, strict=True) if int(i) in pos]
+    rows = np.array([r for r, _ in moved])
+    np.testing.assert_allclose(scene.shape_offsets[s, rows], np.array([dd for _, dd in moved]),
+                               atol=1e-7)  # fmt: skip
+    lower = np.isin(order[rows], a.parts["teeth"]).sum()
+    assert lower == 68  # the lower teeth (the upper ones stay with the skull)
+    # and the faces of every part are in the mesh (all corners inside the kept vertices)
+    assert scene.loops.max() < len(scene.vertices)

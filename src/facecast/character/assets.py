@@ -37,7 +37,7 @@ __all__ = [
 
 ANNY_VERSION = "0.6.2"
 INSTALL_HINT = f"pip install --no-deps anny=={ANNY_VERSION}"
-CACHE_VERSION = 2
+CACHE_VERSION = 3
 #: MakeHuman's default human mixes the three expression-unit variants equally.
 DEFAULT_ETHNIC = {"caucasian": 1 / 3, "african": 1 / 3, "asian": 1 / 3}
 LICENCES = {
@@ -216,6 +216,9 @@ class FaceAssets:
         Vertices of the ``body`` group (the only skin to render).
     eyes : dict
         ``{"L": indices, "R": indices}`` of the helper eyeballs; ``eye_centres`` (2, 3).
+    parts : dict
+        Helper geometry the face units move, rendered with the body: ``"lashes"``,
+        ``"teeth"`` and ``"tongue"`` vertex indices (empty for data packed before they were).
     shape_names : tuple of str
         52 ARKit face units (ARKit names) then 34 expression units (their MakeHuman names).
     shape_kind : tuple of str
@@ -243,6 +246,7 @@ class FaceAssets:
     source: AssetSource
     cache: Path
     info: dict = field(default_factory=dict)
+    parts: dict = field(default_factory=dict)
 
     def shape(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         """Indices (N,) and deltas (N, 3) of one shape."""
@@ -326,7 +330,23 @@ def _build(src: AssetSource, ethnic: dict[str, float]) -> dict[str, np.ndarray]:
         "indices": np.concatenate(idx_list).astype(np.int32),
         "deltas": np.concatenate(delta_list).astype(np.float32),
         "head_weights": head_w,
+        "part_lashes": _upper_lashes(groups, verts),
+        "part_teeth": np.concatenate(
+            [_ranges(groups, "helper-upper-teeth"), _ranges(groups, "helper-lower-teeth")]
+        ),
+        "part_tongue": _ranges(groups, "helper-tongue"),
     }
+
+
+def _upper_lashes(groups: dict, verts: np.ndarray) -> np.ndarray:
+    """The helper eyelashes of the upper lids (above each eye's centre): the lower strips read
+    as a dark band under the eyes at small sizes, so they are left out."""
+    out = []
+    for side in "lr":
+        centre = verts[_ranges(groups, f"joint-{side}-eye")].mean(axis=0)
+        idx = np.concatenate([_ranges(groups, f"helper-{side}-eyelashes-{k}") for k in (1, 2)])
+        out.append(idx[verts[idx, 2] >= centre[2]])
+    return np.concatenate(out).astype(np.int32)
 
 
 def load_assets(
@@ -385,6 +405,7 @@ def _assets(data: dict, src: AssetSource, file: Path, info: dict) -> FaceAssets:
         source=src,
         cache=file,
         info=info,
+        parts={k[len("part_") :]: data[k] for k in data if k.startswith("part_")},
     )
 
 

@@ -6,7 +6,8 @@ eyebrow asset. So :func:`eyeball` builds a finer sphere at each helper eye's cen
 (its pole on the character's forward axis, −Y) coloured sclera → limbal ring → iris → pupil, and
 :func:`skin_colours` colours the body's vertices: a skin tone, the eyebrows (the vertices the
 brow shapes move, in a band above each eye, darkest along the brow's centre line), and the lips
-(the vertices the lip-roll shapes move, below the nose). Colours are per vertex, linear RGBA in
+(the vertices the lip-roll shapes move, below the nose), and the helper upper lashes, teeth
+and tongue that the face units move with the body. Colours are per vertex, linear RGBA in
 [0, 1], so they follow every shape key; Workbench shows them as the colour attribute, and EEVEE
 and Cycles through a material that reads the attribute.
 """
@@ -21,6 +22,9 @@ __all__ = ["EYE_COLOURS", "SKIN", "eyeball", "skin_colours"]
 SKIN = (0.62, 0.40, 0.30)
 BROW = (0.035, 0.022, 0.015)
 LIPS = (0.50, 0.20, 0.18)
+LASHES = (0.02, 0.015, 0.012)
+TEETH = (0.78, 0.74, 0.64)
+TONGUE = (0.45, 0.13, 0.12)
 EYE_COLOURS = {
     "sclera": (0.80, 0.78, 0.74),
     "limbus": (0.05, 0.035, 0.025),
@@ -83,7 +87,8 @@ def eyeball(centre, radius: float, rings: int = 24, segments: int = 32):
 def _moved(assets, names, body_index: np.ndarray) -> np.ndarray:
     """Per body vertex, the largest displacement (m) any of the shapes ``names`` gives it."""
     where = np.full(len(assets.vertices), -1, np.int64)
-    where[body_index] = np.arange(len(body_index))
+    keep = body_index >= 0
+    where[body_index[keep]] = np.flatnonzero(keep)
     out = np.zeros(len(body_index))
     for name in names:
         if name not in assets.shape_names:
@@ -105,6 +110,8 @@ def skin_colours(assets, body_index: np.ndarray | None = None) -> np.ndarray:
     """
     body_index = assets.body if body_index is None else body_index
     v = assets.vertices[body_index].astype(np.float64)
+    skin = np.isin(body_index, assets.body)
+    skin_index = np.where(skin, body_index, -1)  # the helpers take no part in the masks
     out = np.empty((len(v), 4), np.float32)
     out[:] = (*SKIN, 1.0)
     radius = float(
@@ -114,7 +121,7 @@ def skin_colours(assets, body_index: np.ndarray | None = None) -> np.ndarray:
     )
     brow_moved = _moved(
         assets, ["browDownLeft", "browDownRight", "browOuterUpLeft", "browOuterUpRight",
-                 "browInnerUp"], body_index,
+                 "browInnerUp"], skin_index,
     )  # fmt: skip
     brow = np.zeros(len(v))
     for centre in assets.eye_centres:
@@ -130,10 +137,14 @@ def skin_colours(assets, body_index: np.ndarray | None = None) -> np.ndarray:
     below = v[:, 2] < assets.eye_centres[:, 2].mean() - 2.6 * radius
     lips = np.zeros(len(v), bool)
     for name in ("mouthRollUpper", "mouthRollLower"):  # each lip by its own roll shape
-        moved = _moved(assets, [name], body_index)
+        moved = _moved(assets, [name], skin_index)
         lips |= moved >= LIP_SHARE * moved.max()
     lips &= below & (v[:, 1] < assets.eye_centres[0, 1])
+    brow *= skin
+    lips &= skin
     t = np.clip(brow * 1.6, 0.0, 1.0)[:, None]
     out[:, :3] = out[:, :3] * (1 - t) + np.asarray(BROW) * t
     out[lips, :3] = 0.5 * out[lips, :3] + 0.5 * np.asarray(LIPS)  # a tint, not paint
+    for part, colour in (("lashes", LASHES), ("teeth", TEETH), ("tongue", TONGUE)):
+        out[np.isin(body_index, assets.parts.get(part, [])), :3] = colour
     return out

@@ -98,7 +98,7 @@ class CharacterScene:
 
     Attributes
     ----------
-    vertices : (B, 3) float32 — body mesh, metres
+    vertices : (B, 3) float32 — body mesh (with the lashes, teeth and tongue), metres
     loops : (L,) int32 — polygon corners (vertex indices into ``vertices``)
     loop_start, loop_total : (P,) int32 — each polygon's first corner and corner count
     shapes : tuple of str — the shape keys, in order
@@ -274,12 +274,14 @@ def character_scene(
     ``extra_shapes`` (of the model's) are added as shape keys without drivers (the ``--direct``
     render keys every ARKit shape itself)."""
     a = model.assets
-    vertices, loops, start, total = _submesh(a.vertices, a.faces, a.body)
+    # the body and the helper geometry the face units move with it (lashes, teeth, tongue)
+    body = np.concatenate([a.body, *a.parts.values()]).astype(np.int64)
+    vertices, loops, start, total = _submesh(a.vertices, a.faces, body)
     wanted = {d.shape for d in rig.drivers} | (set(extra_shapes) & set(model.shape_names))
     driven = sorted(wanted, key=model.shape_names.index)
     where = np.full(len(a.vertices), -1, np.int64)
-    where[a.body] = np.arange(len(a.body))
-    offsets = np.zeros((len(driven), len(a.body), 3), np.float32)
+    where[body] = np.arange(len(body))
+    offsets = np.zeros((len(driven), len(body), 3), np.float32)
     for s, name in enumerate(driven):
         idx, d = a.shape(name)
         ok = where[idx] >= 0
@@ -302,11 +304,11 @@ def character_scene(
         shapes=tuple(driven),
         shape_offsets=offsets,
         eyes=eyes,
-        head_weights=a.head_weights[a.body].astype(np.float32),
+        head_weights=a.head_weights[body].astype(np.float32),
         bones=board.bones,
         drivers=board.drivers,
         targets=board.targets,
         credits=str(a.info.get("credits", "")),
-        colours=skin_colours(a),
+        colours=skin_colours(a, body),
         eye_colours=eye_colours,
     )
