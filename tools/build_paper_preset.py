@@ -54,6 +54,17 @@ def build(src: dict) -> dict:
             "input_clamp": {"enabled": True, "min": 0.0, "max": 1.0},
             "hold_untracked": {"enabled": True},
             "log_compression": {"enabled": True, "base": 3.5},
+            "range_gain": {
+                "enabled": False,
+                "gain": 2.0,
+                "controls": ["PBrows", "PBrow_R", "PBrow_L"],
+                "note": "the paper: 'the range of movement of the PBrows, PBrow_L and PBrow_R "
+                "controllers was doubled before calibrating the matrix M' (§4); here the brow "
+                "controls' compressed values are doubled before the rig limits, so a full raise "
+                "reaches the authors' travel (mhx-face-panel.md §2). Off by default: the "
+                "add-on's offsets already stay within 0.18, and re-tracked renders read worse "
+                "with it on (docs/retarget.md)",
+            },
             "derived": [
                 {
                     "property": "mouth_retraction",

@@ -238,3 +238,56 @@ def test_derived_property_is_clamped_even_without_the_limits_step():
     )
     assert out.column("mouth_retraction").tolist() == [1.0, 0.0]
     assert out.column("PMouth_R.z")[0] < -0.25  # the control itself is not clamped
+
+
+def test_the_brow_range_can_be_doubled_as_the_paper_says():
+    # BrowsU_C at 1.0 → PBrows.z −0.18 (the authors' offset) → log → −0.13207 → × 2 → −0.26414,
+    # past the limit: clamped to −0.25 (a full raise); BrowsU_L at 0.5 → PBrow_R.z −0.06 →
+    # log → −0.04651 → × 2
+    row = [{"BrowsU_C": 1.0, "BrowsU_L": 0.5, "EyeBlink_L": 1.0}]
+    off = retarget(frames(row))  # the preset's default: the add-on's own arithmetic
+    assert off.column("PBrows.z")[0] == pytest.approx(log35(-0.18), abs=1e-7)
+    assert off.column("PBrow_R.z")[0] == pytest.approx(log35(-0.06), abs=1e-7)
+    m = load_mapping("paper").to_dict()
+    assert m["steps"]["range_gain"]["controls"] == ["PBrows", "PBrow_R", "PBrow_L"]
+    assert m["steps"]["range_gain"]["gain"] == 2.0
+    m["steps"]["range_gain"]["enabled"] = True  # the paper's text
+    out = retarget(frames(row), parse_mapping(m, "t"))
+    assert out.column("PBrows.z")[0] == pytest.approx(-0.25)
+    assert out.column("PBrow_R.z")[0] == pytest.approx(2 * log35(-0.06), abs=1e-7)
+    assert out.column("PUpLid_R.z")[0] == pytest.approx(log35(0.25), abs=1e-7)  # not a brow
+    # mouth retraction reads the mouth corners, which the brow gain leaves alone
+    m["steps"]["range_gain"].update(enabled=True, controls=["PMouth_R", "PMouth_L"], gain=3.0)
+    smile = [{"MouthSmile_L": 0.2, "MouthSmile_R": 0.2}]
+    both = retarget(frames(smile), parse_mapping(m, "t"))
+    assert both.column("PMouth_R.z")[0] == pytest.approx(3 * log35(-0.05), abs=1e-7)
+    assert both.column("mouth_retraction")[0] == pytest.approx(-1.8 * 3 * log35(-0.05), abs=1e-6)
+
+
+@pytest.mark.parametrize(
+    "change, where",
+    [
+        ({"gain": 0}, "steps.range_gain.gain"),
+        ({"gain": "2"}, "steps.range_gain.gain"),
+        ({"controls": "PBrows"}, "steps.range_gain.controls"),
+        ({"controls": [3]}, "steps.range_gain.controls"),
+        ({"colour": 1}, "steps.range_gain.colour"),
+    ],
+)
+def test_range_gain_is_validated(change, where):
+    from facecast.errors import MappingError
+
+    m = load_mapping("paper").to_dict()
+    m["steps"]["range_gain"].update(change)
+    with pytest.raises(MappingError) as e:
+        parse_mapping(m, "m.json")
+    assert where in str(e.value)
+
+
+def test_range_gain_on_a_control_the_rig_lacks_is_an_error():
+    from facecast.errors import MappingError
+
+    m = load_mapping("paper").to_dict()
+    m["steps"]["range_gain"].update(enabled=True, controls=["PBrows", "PEars"])
+    with pytest.raises(MappingError, match="no control 'PEars'"):
+        retarget(frames([{"BrowsU_C": 1.0}]), parse_mapping(m, "t"))

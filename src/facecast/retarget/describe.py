@@ -37,6 +37,15 @@ def describe_steps(mapping: Mapping) -> list[dict[str, Any]]:
             "what": f"d <- sign(d) * log_{lc['base']:g}(1 + |d|) per component",
         }
     )
+    rg = s["range_gain"]
+    out.append(
+        {
+            "step": "range_gain",
+            "enabled": rg["enabled"],
+            "what": f"{', '.join(rg['controls']) or '(no controls)'} x {rg['gain']:g}, after "
+            "compression, before the limits",
+        }
+    )
     for d in s["derived"]:
         terms = " + ".join(d["mean_of"])
         out.append(

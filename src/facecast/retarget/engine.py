@@ -83,6 +83,7 @@ class Plan:
     clamp_in: tuple[np.float32, np.float32] | None
     n_control: int
     log_scale: np.float32 | None  # 1 / ln(base)
+    gain: np.ndarray | None  # (n_control,) float32: range_gain after compression; None when off
     derived_matrix: np.ndarray | None  # (n_control, D) float32
     derived_cols: np.ndarray  # (D,) intp
     derived_lo: np.ndarray  # (D,) float32
@@ -215,6 +216,18 @@ def compile_plan(mapping: Mapping, rig: ControlRig, schema: Schema | str) -> Pla
             col = _channel(rig, c["channel"], f"steps.extra_clamps[{j}].channel")
             extra.append((col, c.get("min", -math.inf), c.get("max", math.inf)))
 
+    gain = None
+    rg = steps["range_gain"]
+    if rg["enabled"] and rg["controls"]:
+        gain = np.ones(n_ctrl, dtype=np.float32)
+        names = {c.name for c in rig.controls}
+        for name in rg["controls"]:
+            if name not in names:
+                raise MappingError(f"rig {rig.id} has no control {name!r}",
+                                   column="steps.range_gain.controls")  # fmt: skip
+            for j, ch in enumerate(rig.channels[:n_ctrl]):
+                if ch.split(".")[0] == name:
+                    gain[j] = rg["gain"]
     clamp = steps["input_clamp"]
     comp = steps["log_compression"]
     limits = steps["limits"]["enabled"]
@@ -224,6 +237,7 @@ def compile_plan(mapping: Mapping, rig: ControlRig, schema: Schema | str) -> Pla
         clamp_in=(np.float32(clamp["min"]), np.float32(clamp["max"])) if clamp["enabled"] else None,
         n_control=n_ctrl,
         log_scale=np.float32(1.0 / math.log(comp["base"])) if comp["enabled"] else None,
+        gain=gain,
         derived_matrix=d_matrix if derived else None,
         derived_cols=np.array(d_cols, dtype=np.intp),
         derived_lo=np.array(d_lo, dtype=np.float32),
@@ -338,6 +352,8 @@ def _block(
         np.log1p(mg, out=mg)
         mg *= plan.log_scale
         np.copysign(mg, ctrl, out=ctrl)
+    if plan.gain is not None:  # the paper's doubled brow range (range_gain), before the limits
+        ctrl *= plan.gain
     if plan.derived_matrix is not None:  # from compressed values, before the limit clamp
         o[:, plan.derived_cols] = ctrl @ plan.derived_matrix
         if plan.limit_lo is None:  # otherwise the limits below clamp them to the same range

@@ -30,6 +30,7 @@ DEFAULT_STEPS: dict[str, Any] = {
     "input_clamp": {"enabled": True, "min": 0.0, "max": 1.0},
     "hold_untracked": {"enabled": True},
     "log_compression": {"enabled": True, "base": 3.5},
+    "range_gain": {"enabled": False, "gain": 2.0, "controls": [], "note": ""},
     "derived": [],
     "limits": {"enabled": True},
     "extra_clamps": [],
@@ -145,6 +146,14 @@ def _steps(raw: Any, path: str) -> dict[str, Any]:
     base = _number(path, "steps.log_compression.base", s["log_compression"]["base"])
     if base <= 1.0:
         raise _fail(path, "steps.log_compression.base", f"must be above 1, got {base}")
+    rg = s["range_gain"]
+    gain = _number(path, "steps.range_gain.gain", rg["gain"])
+    if gain <= 0:
+        raise _fail(path, "steps.range_gain.gain", f"must be above 0, got {gain}")
+    if not isinstance(rg["controls"], list) or not all(isinstance(c, str) for c in rg["controls"]):
+        raise _fail(path, "steps.range_gain.controls", "must list control names")
+    if not isinstance(rg["note"], str):
+        raise _fail(path, "steps.range_gain.note", "must be text")
     for i, d in enumerate(s["derived"]):
         where = f"steps.derived[{i}]"
         if not isinstance(d, dict) or set(d) - {"property", "gain", "mean_of"}:
