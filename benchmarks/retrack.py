@@ -2,7 +2,8 @@
 
 Speed, on one core (the process pinned with ``sched_setaffinity`` before MediaPipe starts its
 threads): frames/s of :func:`facecast.sources.mediapipe.read_video` on a rendered take at 320×240
-and 640×480, against the tracker alone on the same frames already decoded (the baseline, same
+and 640×480 (the tracker created and the video opened inside the timing; the one-off imports
+before it), against the tracker alone on the same frames already decoded (the baseline, same
 run), and OpenCV's decoding alone. Target (issue 11): ≥ 60 frames/s at 640×480 on one core.
 
 Reading: the demo performance (the six EMFACS emotions, 409 frames at 30 fps) baked with the
@@ -49,6 +50,7 @@ def speed(video: Path) -> dict:
 
     from facecast.sources.mediapipe import Tracker, read_video
 
+    read_video(str(video), max_frames=3)  # imports and the model file cached: not timed
     t = time.perf_counter()
     batch = read_video(str(video))
     full = len(batch) / (time.perf_counter() - t)
