@@ -141,7 +141,8 @@ def test_mapping_show_text_and_json():
         "log_compression",
     ]
     off = [s for s in info["steps"] if not s["enabled"]]
-    assert [s["step"] for s in off] == ["extra_clamp"]
+    # the paper's doubled brow range (off: the add-on's arithmetic) and the lip hack (no effect)
+    assert [s["step"] for s in off] == ["range_gain", "extra_clamp"]
 
 
 def test_mapping_show_bad_file(tmp_path):
