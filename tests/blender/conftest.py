@@ -53,3 +53,11 @@ def require_assets() -> None:
         load_assets()
     except Exception as e:
         pytest.skip(str(e))
+
+
+def run_code(python, code: str, *args: str) -> dict:
+    """Run ``python -c code args`` (a bpy Python) and parse the JSON of its last output line."""
+    res = subprocess.run([str(python), "-c", code, *map(str, args)], capture_output=True, text=True)
+    if res.returncode != 0 or not res.stdout.strip():
+        raise AssertionError(f"the Blender check failed:\n{res.stderr[-3000:]}")
+    return json.loads(res.stdout.strip().splitlines()[-1])

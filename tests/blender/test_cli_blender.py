@@ -9,7 +9,7 @@ import pytest
 from facecast.anim.ops import bake_take
 from facecast.demo.performance import six_emotions
 from facecast.takes import Take
-from tests.blender.conftest import require_assets
+from tests.blender.conftest import require_assets, run_code
 
 
 @pytest.fixture(scope="module")
@@ -44,8 +44,7 @@ def test_blend_writes_a_scene_that_reopens_with_the_take(blender, short_take, tm
         "print(json.dumps({'strips': len(t.strips), 'end': bpy.context.scene.frame_end, "
         "'fps': bpy.context.scene.render.fps}))"
     )
-    res = subprocess.run([str(blender.python), "-c", check], capture_output=True, text=True)
-    info = json.loads(res.stdout.strip().splitlines()[-1])
+    info = run_code(blender.python, check)
     assert info["strips"] == 1 and info["fps"] == 30 and info["end"] > 60
 
 
@@ -121,9 +120,7 @@ def test_the_scene_has_painted_skin_brows_and_eyes(blender, short_take, tmp_path
         "out['color_type'] = bpy.context.scene.display.shading.color_type\n"
         "print(json.dumps(out))"
     )
-    res = subprocess.run([str(blender.python), "-c", code, str(out)], capture_output=True,
-                         text=True)  # fmt: skip
-    info = json.loads(res.stdout.strip().splitlines()[-1])
+    info = run_code(blender.python, code, out)
     assert info["color_type"] == "VERTEX"
     want = character_scene(FaceModel.load(), load_rig("mhx-panel"))
     for tag, colours in [("body", want.colours), ("eye_L", want.eye_colours["L"]),

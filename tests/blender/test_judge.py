@@ -14,7 +14,7 @@ from facecast.anim.ops import bake_take
 from facecast.channels import get_schema
 from facecast.demo.performance import six_emotions
 from facecast.takes import Take
-from tests.blender.conftest import VERSIONS, require_assets
+from tests.blender.conftest import VERSIONS, require_assets, run_code
 
 FPS = 15.0
 
@@ -143,9 +143,7 @@ def test_direct_render_keys_the_shapes_with_the_takes_weights(blender, labelled_
         "    out[f] = {kb.name: kb.value for kb in keys.key_blocks[1:]}\n"
         "print(json.dumps({'values': out, 'drivers': len(adt.drivers)}))"
     )
-    res = subprocess.run([str(blender.python), "-c", code, str(out)], capture_output=True,
-                         text=True)  # fmt: skip
-    info = json.loads(res.stdout.strip().splitlines()[-1])
+    info = run_code(blender.python, code, out)
     assert info["drivers"] == 0
     batch, _ = _performance()
     arkit = get_schema("arkit52")
