@@ -31,7 +31,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import ROOT, write_readme_block
 
 BLENDER = ROOT / ".venv-blender" / "bin" / "python"
-SHARED = ROOT.parent / "shared" / "data"
+SHARED = ROOT / "tests" / "data"  # real recordings kept in the repository
 SHARED_TAKE = SHARED / "llf_take_alex_rom_3_excerpt60.csv"
 SHARED_LLV = SHARED / "llv_dao.gesichter"
 

@@ -1,4 +1,5 @@
-"""Shared fixtures: the repository's ``../shared`` folder (skipped cleanly where it is absent)."""
+"""Shared fixtures: the test data kept in the repository (``tests/data``, provenance and licences
+in its ``PROVENANCE.md``), so a user's clone runs every test."""
 
 from __future__ import annotations
 
@@ -7,12 +8,10 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-SHARED = ROOT.parent / "shared"
+DATA = ROOT / "tests" / "data"
 
 
 @pytest.fixture
-def shared() -> Path:
-    """The shared design folder beside the repository; skips the test where it is absent."""
-    if not (SHARED / "specs").is_dir():
-        pytest.skip("../shared is not present (only CI and developers have it)")
-    return SHARED
+def testdata() -> Path:
+    """The folder of real recordings and the paper's calibration figures."""
+    return DATA

@@ -1,4 +1,5 @@
-"""Build the ``paper`` mapping preset from the calibration figures in the shared specs.
+"""Build the ``paper`` mapping preset from the calibration figures (``tests/data``, copied from the
+shared specs).
 
 Usage: ``python tools/build_paper_preset.py [PATH_TO_paper-mapping-faceshift-mhx.json]``.
 Writes ``src/facecast/retarget/presets/paper.json``. Only the figures are taken; the steps follow
@@ -12,7 +13,7 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-DEFAULT_SRC = ROOT.parent / "shared" / "specs" / "data" / "paper-mapping-faceshift-mhx.json"
+DEFAULT_SRC = ROOT / "tests" / "data" / "paper-mapping-faceshift-mhx.json"
 OUT = ROOT / "src" / "facecast" / "retarget" / "presets" / "paper.json"
 
 

@@ -97,10 +97,10 @@ def test_aligned_groups_share_keys():
     assert res.worst() <= 0.001 + 1e-9
 
 
-def test_simplify_the_real_take_within_the_bound(shared):
+def test_simplify_the_real_take_within_the_bound(testdata):
     from facecast.sources import read_frames
 
-    baked = bake(Take.from_frames(read_frames(shared / "data/llf_take_alex_rom_3_excerpt60.csv")))
+    baked = bake(Take.from_frames(read_frames(testdata / "llf_take_alex_rom_3_excerpt60.csv")))
     names = list(baked.channels)
     for eps in (0.0005, 0.002):
         res = simplify_samples(baked.frames, baked.values, names, eps)

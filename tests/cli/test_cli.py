@@ -10,7 +10,7 @@ import pytest
 from facecast import __version__
 from facecast.rig import load_rig
 
-LLF_EXCERPT = "data/llf_take_alex_rom_3_excerpt60.csv"
+LLF_EXCERPT = "llf_take_alex_rom_3_excerpt60.csv"
 
 
 def run(*args, cwd=None):
@@ -62,9 +62,10 @@ def test_retarget_generic_csv(tmp_path):
     assert "3 frames (faceshift51, 1 untracked)" in r.stderr
 
 
-def test_retarget_live_link_face_take(shared, tmp_path):
+def test_retarget_live_link_face_take(testdata, tmp_path):
     out = tmp_path / "rig.csv"
-    r = run("retarget", shared / LLF_EXCERPT, "-o", out, "--mapping", "paper", "--rig", "mhx-panel")
+    take = testdata / LLF_EXCERPT
+    r = run("retarget", take, "-o", out, "--mapping", "paper", "--rig", "mhx-panel")
     assert r.returncode == 0, r.stderr
     rows = list(csv.reader(out.open()))
     assert len(rows) == 61 and len(rows[0]) == 2 + len(load_rig("mhx-panel").channels)

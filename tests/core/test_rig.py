@@ -37,8 +37,8 @@ def test_mhx_panel_channels_and_limits():
     assert rig.neutral[rig.index["head.qw"]] == 1.0 and rig.neutral.sum() == 1.0
 
 
-def test_control_order_matches_the_paper_figures(shared):
-    figures = json.loads((shared / "specs/data/paper-mapping-faceshift-mhx.json").read_text())
+def test_control_order_matches_the_paper_figures(testdata):
+    figures = json.loads((testdata / "paper-mapping-faceshift-mhx.json").read_text())
     assert [c.name for c in load_rig("mhx-panel").controls] == figures["controllers"]
 
 

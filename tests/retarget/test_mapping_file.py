@@ -9,8 +9,8 @@ from facecast.retarget import Retargeter, load_mapping, mapping_ids, parse_mappi
 from tests.conftest import ROOT
 
 
-def test_paper_preset_matches_the_published_figures(shared):
-    figures = json.loads((shared / "specs/data/paper-mapping-faceshift-mhx.json").read_text())
+def test_paper_preset_matches_the_published_figures(testdata):
+    figures = json.loads((testdata / "paper-mapping-faceshift-mhx.json").read_text())
     m = load_mapping("paper")
     got = {(e.source, e.control): list(e.offset) for e in m.entries}
     want = {(s, c): v for s, row in figures["mapping"].items() for c, v in row.items()}
@@ -19,13 +19,13 @@ def test_paper_preset_matches_the_published_figures(shared):
     assert "095a5ea" in m.meta["provenance"] + m.meta["origin"]
 
 
-def test_paper_preset_is_what_the_build_tool_writes(shared, tmp_path):
+def test_paper_preset_is_what_the_build_tool_writes(testdata, tmp_path):
     import importlib.util
 
     spec = importlib.util.spec_from_file_location("bpp", ROOT / "tools/build_paper_preset.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    figures = json.loads((shared / "specs/data/paper-mapping-faceshift-mhx.json").read_text())
+    figures = json.loads((testdata / "paper-mapping-faceshift-mhx.json").read_text())
     shipped = json.loads((ROOT / "src/facecast/retarget/presets/paper.json").read_text())
     assert mod.build(figures) == shipped
 

@@ -9,7 +9,7 @@ from facecast.frames import FrameBatch
 from facecast.sources import read_frames
 from facecast.sources.livelinkface import is_take_header, pose_from_angles, timecode_seconds
 
-LLF_EXCERPT = "data/llf_take_alex_rom_3_excerpt60.csv"
+LLF_EXCERPT = "llf_take_alex_rom_3_excerpt60.csv"
 
 
 def write(tmp_path, text, name="in.csv"):
@@ -175,8 +175,8 @@ def test_take_csv_unknown_column(tmp_path):
         read_frames(p)
 
 
-def test_real_live_link_face_take(shared):
-    b = read_frames(shared / LLF_EXCERPT)
+def test_real_live_link_face_take(testdata):
+    b = read_frames(testdata / LLF_EXCERPT)
     assert b.schema.id == "livelinkface61" and len(b) == 60
     # FF advances by 2 per row on a 60 fps timecode: about 1/30 s per frame
     assert np.diff(b.time).mean() == pytest.approx(1 / 30, abs=2e-4)

@@ -44,8 +44,8 @@ def test_spec_test_vector():
     np.testing.assert_array_equal(k.values, vector())
 
 
-def test_real_recording_decodes_and_reencodes_bit_exactly(shared):
-    packets = read_gesichter(shared / "data/llv_dao.gesichter")
+def test_real_recording_decodes_and_reencodes_bit_exactly(testdata):
+    packets = read_gesichter(testdata / "llv_dao.gesichter")
     assert len(packets) == 180 and {len(p) for p in packets} == {320}
     for p in packets:
         k = decode_packet(p)
@@ -61,8 +61,8 @@ def test_real_recording_decodes_and_reencodes_bit_exactly(shared):
     assert np.abs(values[:, 52:55]).max() > 0.01  # a real performance with head motion
 
 
-def test_debug_sweep_covers_minus_one_to_one(shared):
-    packets = read_gesichter(shared / "data/llv_debug-jawopen.gesichter")
+def test_debug_sweep_covers_minus_one_to_one(testdata):
+    packets = read_gesichter(testdata / "llv_debug-jawopen.gesichter")
     assert len(packets) == 66
     jaw = np.array([decode_packet(p).values[17] for p in packets])
     np.testing.assert_allclose(jaw[[0, -1]], [-1.0, 1.0], atol=1e-6)
