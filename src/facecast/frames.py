@@ -126,6 +126,14 @@ class FrameBatch:
         """The (F,) float32 column of one channel."""
         return self.weights[:, self.schema.index[name]]
 
+    def weights_in(self, schema: Schema | str) -> np.ndarray:
+        """(F, K) float64 weights in another schema, through the channel tables
+        (:func:`facecast.channels.conversion_matrix`), clamped to [0, 1]."""
+        from facecast.channels import conversion_matrix
+
+        w = self.weights.astype(np.float64) @ conversion_matrix(self.schema, schema)
+        return np.clip(w, 0.0, 1.0, out=w)
+
     def select(self, index: slice | Sequence[int] | np.ndarray) -> FrameBatch:
         """Frames picked by a slice, an index array or a boolean mask (time stays ordered)."""
         return FrameBatch(

@@ -116,16 +116,10 @@ def bake(
     TakeError
         An empty take or a frame rate that is not positive.
     """
-    if not fps > 0:
-        raise TakeError(f"the frame rate must be positive, not {fps}")
-    if not len(take):
-        raise TakeError("the take has no frames")
+    k, gap = _frames(take, fps, max_gap)
     retargeter = Retargeter(mapping, rig)
     rig_frames = retargeter.process(take.frames)
-    t = rig_frames.time
-    k = np.arange(int(np.floor(t[-1] * fps + 1e-9)) + 1)
-    gap = 2.5 / fps if max_gap is None else max_gap
-    values = resample(t, rig_frames.values, k / fps, gap)
+    values = resample(rig_frames.time, rig_frames.values, k / fps, gap)
     if filter is not None:
         values = one_euro(values, fps, filter)
     return Baked(float(fps), k, values, rig_frames.rig, retargeter.mapping.id)
@@ -145,19 +139,25 @@ def bake_direct(
     values : (K, C) float32
     channels : the schema's channel names (C)
     """
-    from facecast.channels import conversion_matrix, get_schema
+    from facecast.channels import get_schema
 
-    if not fps > 0:
-        raise TakeError(f"the frame rate must be positive, not {fps}")
-    if not len(take):
-        raise TakeError("the take has no frames")
+    k, gap = _frames(take, fps, max_gap)
     f = take.frames
-    w = np.clip(f.weights.astype(np.float64) @ conversion_matrix(f.schema, schema), 0.0, 1.0)
+    w = f.weights_in(schema)
     tracked = np.asarray(f.tracked, bool)
     if tracked.any():
         last = np.maximum.accumulate(np.where(tracked, np.arange(len(f)), -1))
         w = w[np.where(last >= 0, last, int(np.flatnonzero(tracked)[0]))]
-    t = f.time
-    k = np.arange(int(np.floor(t[-1] * fps + 1e-9)) + 1)
-    gap = 2.5 / fps if max_gap is None else max_gap
-    return k, resample(t, w, k / fps, gap), get_schema(schema).channels
+    return k, resample(f.time, w, k / fps, gap), get_schema(schema).channels
+
+
+def _frames(take: Take, fps: float, max_gap: float | None) -> tuple[np.ndarray, float]:
+    """The frame numbers a bake of ``take`` at ``fps`` covers, and the gap beyond which a pose is
+    held (2.5 frames by default). Raises TakeError for an empty take or a rate that is not
+    positive."""
+    if not fps > 0:
+        raise TakeError(f"the frame rate must be positive, not {fps}")
+    if not len(take):
+        raise TakeError("the take has no frames")
+    k = np.arange(int(np.floor(take.frames.time[-1] * fps + 1e-9)) + 1)
+    return k, 2.5 / fps if max_gap is None else max_gap

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["EYE_COLOURS", "SKIN", "eyeball", "skin_colours"]
+__all__ = ["EYE_COLOURS", "SKIN", "eye_radius", "eyeball", "skin_colours"]
 
 #: Linear RGB (Blender's scene-linear) of the painted regions.
 SKIN = (0.62, 0.40, 0.30)
@@ -84,6 +84,12 @@ def eyeball(centre, radius: float, rings: int = 24, segments: int = 32):
     return verts.astype(np.float32), loops, start, total, colours
 
 
+def eye_radius(assets, side: str) -> float:
+    """The radius (m) of the helper eyeball ``side`` ("L" or "R") about its joint centre."""
+    centre = assets.eye_centres["LR".index(side)]
+    return float(np.linalg.norm(assets.vertices[assets.eye_indices[side]] - centre, axis=1).mean())
+
+
 def _moved(assets, names, body_index: np.ndarray) -> np.ndarray:
     """Per body vertex, the largest displacement (m) any of the shapes ``names`` gives it."""
     where = np.full(len(assets.vertices), -1, np.int64)
@@ -114,11 +120,7 @@ def skin_colours(assets, body_index: np.ndarray | None = None) -> np.ndarray:
     skin_index = np.where(skin, body_index, -1)  # the helpers take no part in the masks
     out = np.empty((len(v), 4), np.float32)
     out[:] = (*SKIN, 1.0)
-    radius = float(
-        np.linalg.norm(
-            assets.vertices[assets.eye_indices["L"]] - assets.eye_centres[0], axis=1
-        ).mean()
-    )
+    radius = eye_radius(assets, "L")
     brow_moved = _moved(
         assets, ["browDownLeft", "browDownRight", "browOuterUpLeft", "browOuterUpRight",
                  "browInnerUp"], skin_index,

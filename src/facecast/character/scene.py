@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from facecast.character.look import eye_radius, eyeball, skin_colours
 from facecast.character.model import FaceModel
 from facecast.rig.model import ControlRig
 
@@ -286,13 +287,9 @@ def character_scene(
         idx, d = a.shape(name)
         ok = where[idx] >= 0
         offsets[s, where[idx[ok]]] = d[ok]
-    from facecast.character.look import eyeball, skin_colours
-
     eyes, eye_colours = {}, {}
     for k, side in enumerate(("L", "R")):
-        centre = a.eye_centres[k]
-        radius = float(np.linalg.norm(a.vertices[a.eye_indices[side]] - centre, axis=1).mean())
-        *mesh, eye_colours[side] = eyeball(centre, radius)
+        *mesh, eye_colours[side] = eyeball(a.eye_centres[k], eye_radius(a, side))
         eyes[side] = tuple(mesh)
     board = board_scene(rig, a.head_pivot, a.eye_centres, driven)
     return CharacterScene(

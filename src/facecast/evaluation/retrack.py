@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from facecast.channels import conversion_matrix, get_schema
+from facecast.channels import get_schema
 from facecast.errors import FacecastError
 from facecast.evaluation.design import EKMAN
 from facecast.evaluation.tables import ideal_tables, jaccard, normalise
@@ -49,7 +49,6 @@ __all__ = [
     "RetrackReport",
     "compare",
     "read_labels",
-    "reference_arkit",
     "retrack",
     "take_labels",
 ]
@@ -141,12 +140,6 @@ def _prototypes() -> np.ndarray:
     return out
 
 
-def reference_arkit(frames: FrameBatch) -> np.ndarray:
-    """A batch's weights as (F, 52) ARKit weights in [0, 1] (through the channel tables)."""
-    w = frames.weights.astype(np.float64) @ conversion_matrix(frames.schema, _ARKIT)
-    return np.clip(w, 0.0, 1.0)
-
-
 def read_labels(path: str | os.PathLike) -> list[Label]:
     """A labels CSV: header ``start,end,emotion``, one segment a row (seconds, one of the six).
 
@@ -236,8 +229,8 @@ def compare(
         The video runs past the reference's end, or ``start`` is outside the reference.
     """
     n = len(observed)
-    if fps is None:
-        fps = 1.0 / float(np.median(np.diff(observed.time))) if n > 1 else 30.0
+    if fps is None:  # a video's frames are at i / fps
+        fps = round(1.0 / float(np.median(np.diff(observed.time))), 6) if n > 1 else 30.0
     t_ref = reference.time
     duration = float(t_ref[-1] - t_ref[0]) if len(reference) else 0.0
     if not 0.0 <= start <= duration:
@@ -255,8 +248,8 @@ def compare(
     if end < duration - 1.5 / fps:
         notes.append(f"the video ends at {end:.2f} s, before the take's end at {duration:.2f} s")
     names = get_schema(_ARKIT).channels
-    obs = reference_arkit(observed)
-    ref_w = reference_arkit(reference)
+    obs = observed.weights_in(_ARKIT)
+    ref_w = reference.weights_in(_ARKIT)
     seen = observed.tracked.astype(bool)
     detected = float(seen.mean()) if n else 0.0
     if n and not seen.any():
@@ -371,27 +364,12 @@ def retrack(
     elif labels is None:
         labels = take_labels(take.meta)
     info = model_info(model)
-    fps = _video_fps(video)
     observed = read_video(str(video), model)
     try:
-        report = compare(observed, take.frames, fps=fps, start=start, labels=labels,
-                         max_lag=max_lag)  # fmt: skip
+        report = compare(observed, take.frames, start=start, labels=labels, max_lag=max_lag)
     except FacecastError as e:
         raise FacecastError(e.message, file=str(reference)) from None
     if not labels:
         report.notes.append("no labelled segments (give --labels CSV): no emotions judged")
     report.video, report.reference, report.model = str(video), str(reference), info
     return report
-
-
-def _video_fps(video: str | os.PathLike) -> float:
-    """The video's frame rate as its container states it (30 when it states none)."""
-    from facecast.sources.mediapipe import _import, _open
-
-    cv2 = _import()[0]
-    cap = _open(cv2, str(video))
-    try:
-        fps = cap.get(cv2.CAP_PROP_FPS)
-    finally:
-        cap.release()
-    return float(fps) if fps and 0 < fps < 1000 else 30.0

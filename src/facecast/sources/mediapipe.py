@@ -34,7 +34,6 @@ __all__ = [
     "MODEL_PACKAGE",
     "MODEL_URL",
     "Tracker",
-    "check_model",
     "find_model",
     "model_info",
     "read_video",
@@ -101,11 +100,6 @@ def find_model(model: str | os.PathLike | None = None) -> Path:
             file=str(path),
         )
     return path
-
-
-def check_model(model: str | os.PathLike | None) -> Path:
-    """The model path (see :func:`find_model`)."""
-    return find_model(model)
 
 
 def model_info(model: str | os.PathLike | None = None) -> dict:
