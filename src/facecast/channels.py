@@ -26,14 +26,44 @@ import numpy as np
 from facecast.errors import DataFileError, SchemaError
 
 __all__ = [
+    "GAZE_CHANNELS",
+    "GAZE_FULL_DEG",
     "ConversionPair",
     "Schema",
     "conversion_matrix",
     "conversion_pairs",
     "detect_schema",
+    "gaze_weights",
     "get_schema",
     "schema_ids",
 ]
+
+#: Eye angle (degrees) that ARKit reports as an eyeLook weight of 1. Fitted on a real Live Link
+#: Face take that carries both (``tests/data/llf_take_alex_rom_3_excerpt60.csv``): out − in =
+#: −1.64 × left yaw and +1.69 × right yaw, up − down = −1.63 × pitch, per radian, r > 0.998 —
+#: about 35° for a full weight; positive pitch looks down, positive yaw to the performer's right.
+GAZE_FULL_DEG = 35.0
+GAZE_CHANNELS = tuple(
+    f"eyeLook{d}{s}" for s in ("Left", "Right") for d in ("Down", "In", "Out", "Up")
+)
+
+
+def gaze_weights(eyes: np.ndarray) -> dict[str, np.ndarray]:
+    """The eight ARKit eyeLook weights for eye angles ``eyes`` (F, 4): degrees, left pitch, left
+    yaw, right pitch, right yaw, in ARKit's signs (see :data:`GAZE_FULL_DEG`)."""
+    e = np.asarray(eyes, np.float64) / GAZE_FULL_DEG
+    out = {}
+    for side, pitch, yaw, sign in (
+        ("Left", e[:, 0], e[:, 1], -1.0),
+        ("Right", e[:, 2], e[:, 3], 1.0),
+    ):
+        h, v = sign * yaw, -pitch  # outwards, upwards
+        out[f"eyeLookOut{side}"] = np.clip(h, 0.0, 1.0)
+        out[f"eyeLookIn{side}"] = np.clip(-h, 0.0, 1.0)
+        out[f"eyeLookUp{side}"] = np.clip(v, 0.0, 1.0)
+        out[f"eyeLookDown{side}"] = np.clip(-v, 0.0, 1.0)
+    return out
+
 
 #: Bases a conversion pair can have (capture-protocols.md §4).
 BASES = ("documented", "by_name", "judged")

@@ -49,6 +49,10 @@ def test_emotions_move_the_face_board_as_expected():
     assert at("anger", "PBrows.z") > 0.1
     assert at("disgust", "PNose.z") < -0.1
     assert at("sadness", "PMouth_L.z") > 0.05 and at("sadness", "mouth_retraction") == 0.0
-    # neutral between emotions (outside blinks): controls at rest
+    # neutral between emotions (outside blinks): controls at rest, except the lids, which the
+    # paper's EyeDown/EyeUp rows move with the gaze (the take's eyeLook weights)
     first = segs[0]
-    assert not out.values[: int(first.start * 60) - 1, :29].any()
+    rest = out.values[: int(first.start * 60) - 1]
+    lids = [i for i, c in enumerate(out.channels[:29]) if "Lid" in c]
+    others = [i for i in range(29) if i not in lids]
+    assert not rest[:, others].any() and rest[:, lids].any()

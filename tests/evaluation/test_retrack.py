@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from facecast.channels import get_schema
+from facecast.channels import GAZE_CHANNELS, get_schema
 from facecast.demo.performance import EMOTIONS, prototypes, six_emotions
 from facecast.errors import FacecastError
 from facecast.evaluation.retrack import Label, compare, read_labels, take_labels
@@ -33,8 +33,26 @@ def _reading(weights_arkit: np.ndarray, fps: float, tracked=None) -> FrameBatch:
     )
 
 
+def _gaze_by_hand(eyes: np.ndarray) -> dict[str, np.ndarray]:
+    """ARKit's eyeLook weights for eye angles (degrees), written out: a weight of 1 at 35°;
+    looking to the performer's right (positive yaw) is the left eye's In and the right eye's
+    Out; looking down (positive pitch) is Down."""
+    lp, ly, rp, ry = (eyes[:, i] / 35.0 for i in range(4))
+    pos = lambda v: np.clip(v, 0.0, 1.0)  # noqa: E731
+    return {
+        "eyeLookInLeft": pos(ly), "eyeLookOutLeft": pos(-ly), "eyeLookDownLeft": pos(lp),
+        "eyeLookUpLeft": pos(-lp), "eyeLookOutRight": pos(ry), "eyeLookInRight": pos(-ry),
+        "eyeLookDownRight": pos(rp), "eyeLookUpRight": pos(-rp),
+    }  # fmt: skip
+
+
 def _at(batch: FrameBatch, t: np.ndarray) -> np.ndarray:
-    return np.stack([np.interp(t, batch.time, batch.weights[:, k]) for k in range(len(ARKIT))], 1)
+    """The reference's ARKit weights at times ``t``, its gaze as eyeLook weights."""
+    w = batch.weights_in("arkit52").astype(np.float64)
+    for name, v in _gaze_by_hand(batch.eyes).items():
+        if np.ptp(w[:, ARKIT.index[name]]) == 0:
+            w[:, ARKIT.index[name]] = v
+    return np.stack([np.interp(t, batch.time, w[:, k]) for k in range(len(ARKIT))], 1)
 
 
 @pytest.fixture(scope="module")
@@ -51,16 +69,70 @@ def test_a_late_exact_reading_has_r_1_at_its_lag(performance):
     t = np.arange(n) / fps
     obs = _reading(_at(ref, np.clip(t - late / fps, 0, None)), fps)
     rep = compare(obs, ref, fps=fps, labels=labels)
-    # the moving channels are those the prototypes move by ≥ 0.1, and the blinks
+    # the moving channels are those the prototypes move by ≥ 0.1, the blinks, and the gaze's
+    # sideways look (6° of yaw is 0.17; 3° of pitch, 0.09, is below the threshold)
     expected = {c for p in prototypes().values() for c, w in p.items() if w >= 0.1}
     expected |= {"eyeBlinkLeft", "eyeBlinkRight"}
-    assert set(rep.channels) == expected
+    gaze = {"eyeLookInLeft", "eyeLookOutLeft", "eyeLookInRight", "eyeLookOutRight"}
+    assert set(rep.channels) == expected | gaze
     for name, c in rep.channels.items():
         assert c["lag"] == -late, name
         assert c["r"] > 0.999 and c["mae"] < 1e-3, (name, c)
-    assert rep.detected == 1.0 and rep.mean_r > 0.999
+    assert rep.detected == 1.0 and rep.mean_r > 0.999 and rep.gaze_r > 0.999
     assert rep.emotions == {e: e for e in EMOTIONS} and rep.recognised == 6
-    assert not rep.notes
+    assert not rep.notes  # the demo take carries eyeLook weights beside its eye angles
+
+
+def test_gaze_weights_follow_apples_on_a_real_take(testdata):
+    """On a real Live Link Face take, which carries both, the eyeLook weights facecast derives
+    from the eye angles follow the ones Apple computed: same sides, same directions."""
+    from facecast.evaluation.retrack import gaze_weights
+    from facecast.sources.files import read_frames
+
+    take = read_frames(testdata / "llf_take_alex_rom_3_excerpt60.csv")
+    got = gaze_weights(take.eyes)
+    rec = take.weights_in("arkit52")
+    for side in ("Left", "Right"):
+        for a, b in (("Out", "In"), ("Up", "Down")):
+            mine = got[f"eyeLook{a}{side}"] - got[f"eyeLook{b}{side}"]
+            apple = (
+                rec[:, ARKIT.index[f"eyeLook{a}{side}"]] - rec[:, ARKIT.index[f"eyeLook{b}{side}"]]
+            )
+            assert np.corrcoef(mine, apple)[0, 1] > 0.99, (side, a)
+            # the same scale (Apple's weights carry an offset, ~0.1 of "in" looking ahead)
+            assert 0.8 < np.polyfit(mine, apple, 1)[0] < 1.25, (side, a)
+
+
+def test_the_gaze_is_judged_from_the_eye_angles_and_a_mirrored_look_fails(performance):
+    ref, _ = performance
+    fps = 30.0
+    eyes = ref.eyes.copy()
+    eyes[:, 1] = eyes[:, 3] = 20.0 * np.sin(2 * np.pi * ref.time / 3.0)  # looks left and right
+    eyes[:, 0] = eyes[:, 2] = 10.0 * np.sin(2 * np.pi * ref.time / 2.0)  # and up and down
+    w_angles = ref.weights.copy()  # a take whose gaze is in its eye angles only (FaceShift's)
+    w_angles[:, [ref.schema.index[c] for c in GAZE_CHANNELS]] = 0.0
+    moving = FrameBatch(time=ref.time, weights=w_angles, schema=ref.schema, eyes=eyes)
+    t = np.arange(int(ref.time[-1] * fps) + 1) / fps
+    good = compare(_reading(_at(moving, t), fps), moving, fps=fps)
+    looks = {c for c in good.channels if c.startswith("eyeLook")}
+    assert len(looks) == 8 and good.gaze_r > 0.999
+    assert any("gaze is its eye angles" in n for n in good.notes)
+    w = _at(moving, t)  # a character whose eyes turn the wrong way
+    for a, b in (("InLeft", "OutLeft"), ("InRight", "OutRight")):
+        ia, ib = ARKIT.index[f"eyeLook{a}"], ARKIT.index[f"eyeLook{b}"]
+        w[:, [ia, ib]] = w[:, [ib, ia]]
+    bad = compare(_reading(w, fps), moving, fps=fps)
+    sideways = [
+        bad.channels[f"eyeLook{c}"]["r"] for c in ("InLeft", "OutLeft", "InRight", "OutRight")
+    ]
+    assert max(sideways) < 0 and bad.gaze_r < 0.5
+    # a reference that carries eyeLook weights itself is judged on them, not on its angles
+    w_ref = w_angles.copy()
+    w_ref[:, ARKIT.index["eyeLookUpLeft"]] = 0.5 + 0.5 * np.sin(ref.time)
+    own = FrameBatch(time=ref.time, weights=w_ref, schema=ARKIT, eyes=eyes)
+    rep = compare(_reading(_at(own, t), fps), own, fps=fps)
+    assert not any("eye angles" in n for n in rep.notes)
+    assert "eyeLookOutLeft" not in rep.channels and "eyeLookUpLeft" in rep.channels
 
 
 def _oracle_jaccard(levels: dict[str, int], intended: str) -> float:
@@ -101,7 +173,7 @@ def test_a_blank_eyed_rest_reading_is_subtracted_before_recognition(performance)
         w[:, ARKIT.index[name]] += v  # and a character whose face at rest looks sad
     rep = compare(_reading(np.clip(w, 0, 1), fps), ref, fps=fps, labels=labels)
     assert rep.recognised == 6
-    assert "eyeLookInLeft" not in rep.channels  # it does not move in the reference
+    assert rep.channels["eyeLookInLeft"]["r"] == 0.0  # a fixed sideways look follows no gaze
 
 
 def test_a_video_that_starts_later_and_ends_early_is_aligned_and_said(performance):

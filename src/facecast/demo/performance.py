@@ -4,7 +4,8 @@ The prototypes (``emfacs.json`` beside this module) list each emotion's action u
 weights they stand for at the apex. The performance shows the emotions in the paper's order
 (happiness, anger, disgust, surprise, fear, sadness), each with a smooth onset, an apex hold and an
 offset, separated by neutral; eyes blink between emotions; the head sways slightly and the gaze
-wanders. Everything is deterministic, with optional tracker noise from a seeded generator.
+wanders (as eye angles and, as ARKit reports it too, eyeLook weights). Everything is
+deterministic, with optional tracker noise from a seeded generator.
 """
 
 from __future__ import annotations
@@ -16,11 +17,11 @@ from importlib import resources
 
 import numpy as np
 
-from facecast.channels import get_schema
+from facecast.channels import gaze_weights, get_schema
 from facecast.frames import FrameBatch
 from facecast.quat import axis_angle, multiply
 
-__all__ = ["EMOTIONS", "Segment", "prototypes", "six_emotions"]
+__all__ = ["EMOTIONS", "Segment", "held_out", "prototypes", "six_emotions"]
 
 #: The paper's order of the six Ekman emotions.
 EMOTIONS = ("happiness", "anger", "disgust", "surprise", "fear", "sadness")
@@ -66,6 +67,9 @@ def six_emotions(
     gap: float = 0.4,
     noise: float = 0.0,
     rng: np.random.Generator | None = None,
+    order: tuple[str, ...] = EMOTIONS,
+    intensity: float = 1.0,
+    gaze: tuple[float, float] = (3.0, 6.0),
 ) -> tuple[FrameBatch, list[Segment]]:
     """The six-emotion performance as ``arkit52`` frames.
 
@@ -79,6 +83,12 @@ def six_emotions(
         Standard deviation of Gaussian tracker noise added to the weights (clipped to [0, 1]).
     rng : numpy.random.Generator, optional
         Source of the noise; required when ``noise > 0``.
+    order : tuple of str
+        The emotions in the order shown (default: the paper's).
+    intensity : float
+        Scale of every prototype at the apex.
+    gaze : (float, float)
+        Amplitude in degrees of the wandering gaze's pitch and yaw.
 
     Returns
     -------
@@ -89,7 +99,10 @@ def six_emotions(
     """
     schema = get_schema("arkit52")
     segments, t = [], gap
-    for name in EMOTIONS:
+    unknown = set(order) - set(EMOTIONS)
+    if unknown:
+        raise ValueError(f"unknown emotions {sorted(unknown)} (one of {', '.join(EMOTIONS)})")
+    for name in order:
         segments.append(Segment(name, t, t + onset, t + onset + apex, t + onset + apex + offset))
         t += onset + apex + offset + gap
     n = round(t * fps) + 1
@@ -100,12 +113,18 @@ def six_emotions(
             1.0 - _smoothstep((time - seg.apex_end) / offset)
         )
         for name, w in prototypes()[seg.emotion].items():
-            weights[:, schema.index[name]] += w * env
+            weights[:, schema.index[name]] += intensity * w * env
     # A blink (0.2 s) in the middle of every neutral gap.
     for start in [s.end + gap / 2 - 0.1 for s in segments[:-1]]:
         blink = np.sin(np.pi * np.clip((time - start) / 0.2, 0.0, 1.0))
         for name in ("eyeBlinkLeft", "eyeBlinkRight"):
             weights[:, schema.index[name]] = np.maximum(weights[:, schema.index[name]], blink)
+    # the gaze wanders; ARKit reports it twice, as eye angles and as eyeLook weights
+    gaze_yaw = gaze[1] * np.sin(2 * np.pi * time / 4.1)
+    gaze_pitch = gaze[0] * np.sin(2 * np.pi * time / 2.7)
+    eyes = np.stack([gaze_pitch, gaze_yaw, gaze_pitch, gaze_yaw], axis=1)
+    for name, w in gaze_weights(eyes).items():
+        weights[:, schema.index[name]] = w
     if noise > 0:
         if rng is None:
             raise ValueError("noise needs an rng (numpy.random.Generator)")
@@ -114,9 +133,6 @@ def six_emotions(
     yaw = np.radians(4.0) * np.sin(2 * np.pi * time / 5.0)
     pitch = np.radians(2.0) * np.sin(2 * np.pi * time / 3.3)
     head = multiply(axis_angle("y", yaw), axis_angle("x", pitch))
-    gaze_yaw = 6.0 * np.sin(2 * np.pi * time / 4.1)
-    gaze_pitch = 3.0 * np.sin(2 * np.pi * time / 2.7)
-    eyes = np.stack([gaze_pitch, gaze_yaw, gaze_pitch, gaze_yaw], axis=1)
     batch = FrameBatch(
         time=time,
         weights=weights,
@@ -126,3 +142,21 @@ def six_emotions(
         source={"format": "facecast-demo", "generator": "six_emotions", "fps": fps},
     )
     return batch, segments
+
+
+def held_out(fps: float = 60.0) -> tuple[FrameBatch, list[Segment]]:
+    """A second performance that nothing in facecast was tuned on: the emotions in another
+    order, at 80 % intensity, held longer and with slower onsets, with tracker noise (σ 0.02,
+    seeded) and a gaze that wanders three times as far (±9° pitch, ±18° yaw)."""
+    return six_emotions(
+        fps,
+        onset=0.6,
+        apex=1.4,
+        offset=0.5,
+        gap=0.6,
+        noise=0.02,
+        rng=np.random.default_rng(2015),
+        order=("fear", "happiness", "sadness", "surprise", "disgust", "anger"),
+        intensity=0.8,
+        gaze=(9.0, 18.0),
+    )

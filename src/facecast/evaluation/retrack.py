@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from facecast.channels import get_schema
+from facecast.channels import GAZE_CHANNELS, GAZE_FULL_DEG, gaze_weights, get_schema
 from facecast.errors import FacecastError
 from facecast.evaluation.design import EKMAN
 from facecast.evaluation.tables import ideal_tables, jaccard, normalise
@@ -48,6 +48,7 @@ __all__ = [
     "Label",
     "RetrackReport",
     "compare",
+    "gaze_weights",
     "read_labels",
     "retrack",
     "take_labels",
@@ -78,6 +79,7 @@ class RetrackReport:
     covered: tuple[float, float]
     reference_duration: float
     mean_r: float | None
+    gaze_r: float | None
     channels: dict[str, dict]
     segments: list[dict]
     jaccard: float | None
@@ -115,6 +117,7 @@ class RetrackReport:
             "covered": list(self.covered),
             "reference_duration": self.reference_duration,
             "mean_r": self.mean_r,
+            "gaze_r": self.gaze_r,
             "channels": self.channels,
             "emotions": self.emotions,
             "recognised": self.recognised,
@@ -250,6 +253,14 @@ def compare(
     names = get_schema(_ARKIT).channels
     obs = observed.weights_in(_ARKIT)
     ref_w = reference.weights_in(_ARKIT)
+    look = [names.index(c) for c in GAZE_CHANNELS]
+    if np.ptp(ref_w[:, look], axis=0).max() < move_threshold and np.ptp(reference.eyes) > 0.5:
+        # the take's gaze is in its eye angles (FaceShift, the demo): as ARKit would weigh them
+        ref_w = ref_w.copy()
+        for c, w in gaze_weights(reference.eyes).items():
+            ref_w[:, names.index(c)] = w
+        notes.append(f"the take's gaze is its eye angles, read as eyeLook weights "
+                     f"({GAZE_FULL_DEG:g}° = 1)")  # fmt: skip
     seen = observed.tracked.astype(bool)
     detected = float(seen.mean()) if n else 0.0
     if n and not seen.any():
@@ -275,6 +286,7 @@ def compare(
             channels[names[k]] = {"r": round(best[0], 4), "mae": round(best[1], 4),
                                   "lag": best[2]}  # fmt: skip
     mean_r = float(np.mean([c["r"] for c in channels.values()])) if channels else None
+    gaze = [c["r"] for name, c in channels.items() if name in GAZE_CHANNELS]
     segments, jac, jac_by = _judge(obs, base, seen, t_video, labels or [], notes)
     return RetrackReport(
         frames=n,
@@ -284,6 +296,7 @@ def compare(
         covered=(float(start), round(end, 4)),
         reference_duration=round(duration, 4),
         mean_r=None if mean_r is None else round(mean_r, 4),
+        gaze_r=round(float(np.mean(gaze)), 4) if gaze else None,
         channels=channels,
         segments=segments,
         jaccard=jac,
