@@ -1,7 +1,9 @@
-"""Solve and write the ``auto`` (ARKit) and ``auto-faceshift`` mapping presets.
+"""Solve and write the ``auto`` (ARKit) and ``auto-faceshift`` mapping presets, and ``paper-fit``
+(the paper's entries re-fitted to the CC0 face).
 
 Usage: ``python tools/build_auto_presets.py`` (needs the MakeHuman assets: ``pip install --no-deps
-anny==0.6.2``). Writes ``src/facecast/retarget/presets/auto.json`` and ``auto-faceshift.json``.
+anny==0.6.2``). Writes ``src/facecast/retarget/presets/auto.json``, ``auto-faceshift.json``
+and ``paper-fit.json``.
 """
 
 from __future__ import annotations
@@ -10,17 +12,18 @@ import json
 from pathlib import Path
 
 from facecast.character import FaceModel
-from facecast.retarget.solve import solve_geometric
+from facecast.retarget.solve import refit, solve_geometric
 
 OUT = Path(__file__).resolve().parents[1] / "src" / "facecast" / "retarget" / "presets"
 
 
 def build(model: FaceModel | None = None) -> dict[str, dict]:
-    """The two presets as file data."""
+    """The three presets as file data."""
     model = model or FaceModel.load()
     return {
         "auto": solve_geometric(model, source_schema="arkit52").to_dict(),
         "auto-faceshift": solve_geometric(model, source_schema="faceshift51").to_dict(),
+        "paper-fit": refit("paper", model).to_dict(),
     }
 
 

@@ -112,15 +112,54 @@ def load_take(arm_ob, curves: dict, targets: dict, take_name: str = "take"):
     return capture, edit
 
 
-def put_take(scene, board, take, name: str) -> None:
+def gaze_curves(curves: dict, targets: dict) -> tuple[dict, dict]:
+    """Curves and targets for the ``Gaze`` bone's location (the gaze-target mode) from the eye
+    channels of ``curves``: one linear key per frame where the eyes look (see
+    ``facecast.character.scene.gaze_target``); empty when the take has no eye curves."""
+    from facecast.anim.curves import Curve
+    from facecast.character.scene import GAZE_BONE, ChannelTarget, gaze_target
+
+    names = ["eye_L.pitch", "eye_L.yaw", "eye_R.pitch", "eye_R.yaw"]
+    have = [c for c in names if c in curves and len(curves[c])]
+    if not have:
+        return {}, {}
+    lo = min(curves[c].x[0] for c in have)
+    hi = max(curves[c].x[-1] for c in have)
+    x = np.arange(np.floor(lo), np.ceil(hi) + 1, dtype=np.float64)
+    eyes = np.stack(
+        [curves[c].evaluate(x) if c in curves and len(curves[c]) else np.zeros(len(x))
+         for c in names], axis=1,
+    )  # fmt: skip
+    loc = gaze_target(eyes)
+    out, tg = {}, {}
+    for i, axis in enumerate("xyz"):
+        ch = f"{GAZE_BONE}.loc_{axis}"
+        out[ch] = Curve(x, loc[:, i], interp=np.ones(len(x), np.int8))
+        tg[ch] = ChannelTarget(ch, "bone", GAZE_BONE, f'pose.bones["{GAZE_BONE}"].location', i)
+    return out, tg
+
+
+def put_take(scene, board, take, name: str, gaze: str = "rotation") -> None:
     """Put a baked take (its layer-combined curves) on ``board`` and fit ``scene``'s frame range
-    and rate to it. Raises ValueError for a take without curves."""
+    and rate to it. With ``gaze="target"`` the eyes aim at a ``Gaze`` bone keyed from the take's
+    eye angles (the MHX rig's mode) instead of turning by them. Raises ValueError for a take
+    without curves or an unknown gaze mode."""
     from facecast.anim.edit import combined_curves
 
     if take.curves is None:
         raise ValueError(f"{name}: the take has no curves yet: run facecast bake first")
+    if gaze not in ("rotation", "target"):
+        raise ValueError(f"gaze must be rotation or target, not {gaze!r}")
     curves = combined_curves(take)
-    load_take(board, curves, board_targets(board), name)
+    targets = board_targets(board)
+    if gaze == "target":
+        from . import character
+
+        character.add_gaze_target(board)
+        extra, extra_targets = gaze_curves(curves, targets)
+        curves = {**curves, **extra}
+        targets = {**targets, **extra_targets}
+    load_take(board, curves, targets, name)
     scene.frame_start = 0
     scene.frame_end = int(max((c.x[-1] for c in curves.values() if len(c)), default=1))
     scene.render.fps = round(take.curves.fps)

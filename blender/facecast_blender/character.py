@@ -194,6 +194,41 @@ def build_character(scene_desc, name: str = "facecast", collection=None):
     return body, arm
 
 
+def add_gaze_target(arm, distance: float | None = None):
+    """The gaze-target mode: a ``Gaze`` bone ``distance`` in front of the point between the
+    eye bones (a child of the neck, so it turns with the head) and a Damped Track on each eye
+    bone aiming its −Y (the view direction) at it. Returns the bone's name; a second call
+    returns the existing one. Without eye bones, raises ValueError."""
+    from facecast.character.scene import GAZE_BONE, GAZE_DISTANCE
+
+    if GAZE_BONE in arm.data.bones:
+        return GAZE_BONE
+    eyes = [b for b in ("Eye_L", "Eye_R") if b in arm.data.bones]
+    if len(eyes) != 2:
+        raise ValueError(f"{arm.name}: the face board has no Eye_L and Eye_R bones to aim")
+    d = GAZE_DISTANCE if distance is None else float(distance)
+    view = bpy.context.view_layer
+    view.objects.active = arm
+    arm.select_set(True)
+    bpy.ops.object.mode_set(mode="EDIT")
+    edit = arm.data.edit_bones
+    mid = (edit[eyes[0]].head + edit[eyes[1]].head) / 2
+    gb = edit.new(GAZE_BONE)
+    gb.head = (mid.x, mid.y - d, mid.z)
+    gb.tail = (mid.x, mid.y - d + 0.04, mid.z)  # resting with the identity orientation
+    gb.use_deform = False
+    if "Neck" in edit:
+        gb.parent = edit["Neck"]
+    bpy.ops.object.mode_set(mode="OBJECT")
+    arm.pose.bones[GAZE_BONE].lock_rotation = (True, True, True)
+    for eye in eyes:
+        c = arm.pose.bones[eye].constraints.new("DAMPED_TRACK")
+        c.name = "facecast gaze"
+        c.target, c.subtarget = arm, GAZE_BONE
+        c.track_axis = "TRACK_NEGATIVE_Y"
+    return GAZE_BONE
+
+
 def _translation(x: float, y: float, z: float):
     from mathutils import Matrix
 

@@ -1,11 +1,13 @@
 """Headless jobs for ``facecast blend`` and ``facecast render`` (run under the bpy wheel).
 
 ``python -m facecast_blender.headless`` reads a JSON job on stdin — ``{"take", "blend",
-"render", "engine", "size", "side_video", "assets", "direct"}`` — builds the character with its
-face board, puts the take on it (capture layer + edit layer) and writes the ``.blend`` and/or the
-video. With ``direct`` the face shapes are keyed from the take's tracker weights instead of being
-driven by the board (head and eyes still follow the board). It
-prints one JSON line with what it wrote, or one line ``error: …`` and exits 1.
+"render", "frames_dir", "still", "stills", "engine", "size", "side_video", "assets", "direct",
+"gaze"}`` — builds the character with its face board, puts the take on it (capture layer + edit
+layer) and writes the ``.blend``, the video, a PNG sequence and/or stills. With ``direct`` the
+face shapes are keyed from the take's tracker weights instead of being driven by the board (head
+and eyes still follow the board); ``gaze`` is ``rotation`` or ``target``. While rendering it
+prints a progress line per frame (``facecast.blenderjob.PROGRESS``); at the end one JSON line
+with what it wrote, or one line ``error: …`` and exits 1.
 """
 
 from __future__ import annotations
@@ -42,7 +44,7 @@ def run(job: dict) -> dict:
     model = FaceModel.load(job.get("assets"))
     body, arm = character.build_character(character_scene(model, rig, extra))
     scene = bpy.context.scene
-    animate.put_take(scene, arm, take, Path(job["take"]).stem)
+    animate.put_take(scene, arm, take, Path(job["take"]).stem, job.get("gaze") or "rotation")
     if direct:  # the tracker's weights on the shapes, bypassing mapping and rig
         from facecast.anim.bake import bake_direct
 
@@ -62,14 +64,25 @@ def run(job: dict) -> dict:
         out["blend"] = str(path)
     if job.get("render"):
         t = time.perf_counter()
-        video = render.render_video(scene, job["render"], engine, size, job.get("side_video"))
+        video = render.render_video(
+            scene, job["render"], engine, size, job.get("side_video"), progress=_progress
+        )
         out.update(video=str(video), render_s=time.perf_counter() - t)
+    if job.get("frames_dir"):  # a PNG sequence
+        t = time.perf_counter()
+        folder = render.render_sequence(scene, job["frames_dir"], engine, size, _progress)
+        out.update(frames_dir=str(folder), render_s=time.perf_counter() - t)
     with tempfile.TemporaryDirectory() as tmp:
         if job.get("still"):  # one frame as PNG (the README's picture)
             frame = int(job.get("still_frame", scene.frame_end // 2))
             [png] = render.render_frames(scene, Path(tmp), engine, size, [frame])
             shutil.copyfile(png, job["still"])
             out["still"] = job["still"]
+        if job.get("stills"):  # [[frame, path], …]: several frames of one scene (make docs)
+            for frame, dest in job["stills"]:
+                [png] = render.render_frames(scene, Path(tmp), engine, size, [int(frame)])
+                shutil.copyfile(png, dest)
+            out["stills"] = [dest for _, dest in job["stills"]]
         if job.get("frames_only"):  # render speed: N frames, no video (benchmarks)
             n = int(job["frames_only"])
             render.render_frames(scene, Path(tmp), engine, size, range(1))
@@ -77,6 +90,13 @@ def run(job: dict) -> dict:
             render.render_frames(scene, Path(tmp), engine, size, range(n))
             out.update(render_frames=n, render_s=time.perf_counter() - t)
     return out
+
+
+def _progress(done: int, total: int) -> None:
+    """One line per rendered frame for the caller (``facecast.blenderjob``) to show."""
+    from facecast.blenderjob import PROGRESS
+
+    print(f"{PROGRESS}{done} {total}", flush=True)
 
 
 def main() -> int:

@@ -72,7 +72,7 @@ def load_take_on_board(context, path: str | os.PathLike) -> None:
     from facecast.takes import load_take
 
     s = _settings(context)
-    animate.put_take(context.scene, s.board, load_take(path), Path(path).stem)
+    animate.put_take(context.scene, s.board, load_take(path), Path(path).stem, s.gaze)
     s.take_path = str(path)
 
 
@@ -92,6 +92,9 @@ class FACECAST_OT_build_character(_CoreOperator, bpy.types.Operator):
         desc = character_scene(FaceModel.load(assets_path()), load_rig(s.rig))
         body, arm = character.build_character(desc)
         s.body, s.board = body, arm
+        from . import render
+
+        render.frame_face(context.scene, body)  # the portrait camera and lights of `render`
         self.report({"INFO"}, f"{len(desc.shapes)} shape keys, {len(desc.bones)} bones")
 
 

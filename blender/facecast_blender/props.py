@@ -13,6 +13,8 @@ from bpy.props import (
     StringProperty,
 )
 
+from facecast.retarget.mapping import DEFAULT_MAPPING
+
 SOURCES = [
     ("livelinkface", "Live Link Face", "Apple ARKit through Epic's Live Link Face app (UDP)"),
     ("faceshift", "FaceShift (TCP)", "FaceShift Studio's network stream, as in the paper"),
@@ -39,6 +41,12 @@ ENGINES = [
 ]
 
 
+GAZE_MODES = [
+    ("rotation", "Eye rotation", "Each eye bone turns by the tracker's eye angles"),
+    ("target", "Gaze target", "Both eyes aim at a Gaze bone in front of the face (MHX rig)"),
+]
+
+
 class FacecastClip(bpy.types.PropertyGroup):
     clip_id: IntProperty()
     category: StringProperty()
@@ -53,8 +61,14 @@ class FacecastSettings(bpy.types.PropertyGroup):
     body: PointerProperty(name="Body", type=bpy.types.Object)
     mapping: StringProperty(
         name="Mapping",
-        default="auto",
-        description="Preset id (paper, auto, auto-faceshift) or file",
+        default=DEFAULT_MAPPING,  # the core's default, as on the command line
+        description="Preset id (paper, paper-fit, auto, auto-faceshift) or file",
+    )
+    gaze: EnumProperty(
+        name="Gaze",
+        items=GAZE_MODES,
+        default="rotation",
+        description="How the eyes follow a take",
     )
     # live
     source: EnumProperty(name="Source", items=SOURCES, default="livelinkface")

@@ -41,39 +41,92 @@ def _tagged(tag: str):
     return next((o for o in bpy.data.objects if o.get(character.TAG) == tag), None)
 
 
+#: Portrait framing: the visible height (m) around the face, from above the crown to below the
+#: chin, seen from this distance (m) in front of the eyes; and the three lights (name, kind,
+#: energy in W, location relative to the face centre, size in m).
+PORTRAIT_HEIGHT = 0.27
+PORTRAIT_DISTANCE = 1.2
+LIGHTS = (
+    ("facecast_key", 60.0, (-0.55, -0.75, 0.45), 0.45),
+    ("facecast_fill", 20.0, (0.7, -0.6, 0.05), 0.8),
+    ("facecast_rim", 35.0, (0.35, 0.55, 0.35), 0.3),
+)
+
+
+def _face_box(body) -> tuple[float, float, float]:
+    """(x, y front, z centre) of the face: between the crown and the chin, at the eyes' depth."""
+    eyes = [o for o in bpy.data.objects if str(o.get(character.TAG, "")).startswith("eye_")]
+    if body is None:
+        return 0.0, -0.08, 1.55
+    co = np.empty(len(body.data.vertices) * 3, np.float32)
+    body.data.vertices.foreach_get("co", co)
+    co = co.reshape(-1, 3) + np.asarray(body.matrix_world.translation, np.float32)
+    top = float(co[:, 2].max())
+    if eyes:  # the eyeballs' centres (their meshes are in head space, the origin is not)
+        c = [o.matrix_world @ _box_centre(o) for o in eyes]
+        ez, ey = float(np.mean([v.z for v in c])), float(np.mean([v.y for v in c]))
+    else:  # no eyes: the usual proportions (eyes halfway down the head)
+        ez, ey = top - 0.115, float(co[:, 1].min())
+    chin = ez - 1.05 * (top - ez)
+    return 0.0, ey, (top + chin) / 2 - 0.01
+
+
+def _box_centre(ob):
+    from mathutils import Vector
+
+    return sum((Vector(b) for b in ob.bound_box), Vector()) / 8.0
+
+
+def _light(scene, name: str, energy: float, where, size: float, aim):
+    ob = next((o for o in bpy.data.objects if o.get(character.TAG) == f"{LIGHT_TAG}:{name}"), None)
+    if ob is None:
+        data = bpy.data.lights.new(name, "AREA")
+        ob = bpy.data.objects.new(name, data)
+        ob[character.TAG] = f"{LIGHT_TAG}:{name}"
+        scene.collection.objects.link(ob)
+    ob.data.energy, ob.data.size = energy, size
+    ob.location = where
+    ob.rotation_euler = (aim - ob.location).to_track_quat("-Z", "Y").to_euler()
+    return ob
+
+
 def frame_face(scene, body=None) -> None:
-    """A camera looking at the face (from the front, slightly above) and a key light."""
+    """A portrait camera on the face (eye level, the head filling the frame), key, fill and rim
+    area lights, and a neutral grey background; Workbench shows the painted colours with
+    studio light and cavity shading. Calling it again re-frames (the objects are reused)."""
+    from mathutils import Vector
+
     body = body or _tagged("body")
     cam = _tagged(CAMERA_TAG)
     if cam is None:
         cam = bpy.data.objects.new("facecast_camera", bpy.data.cameras.new("facecast_camera"))
         cam[character.TAG] = CAMERA_TAG
         scene.collection.objects.link(cam)
-    light = _tagged(LIGHT_TAG)
-    if light is None:
-        data = bpy.data.lights.new("facecast_key", "SUN")
-        data.energy = 3.0
-        light = bpy.data.objects.new("facecast_key", data)
-        light[character.TAG] = LIGHT_TAG
-        scene.collection.objects.link(light)
-        light.rotation_euler = (0.9, 0.0, 0.5)
-    z = 1.62
-    if body is not None:
-        co = np.empty(len(body.data.vertices) * 3, np.float32)
-        body.data.vertices.foreach_get("co", co)
-        z = float(co[2::3].max()) + body.matrix_world.translation.z - 0.14
-    cam.location = (0.0, -1.0, z)
+    x, y, z = _face_box(body)
+    centre = Vector((x, y, z))
+    cam.location = (x, y - PORTRAIT_DISTANCE, z)
     cam.rotation_euler = (1.5708, 0.0, 0.0)
-    cam.data.lens = 85
+    cam.data.sensor_fit = "VERTICAL"
+    cam.data.sensor_height = 24.0
+    cam.data.lens = cam.data.sensor_height * PORTRAIT_DISTANCE / PORTRAIT_HEIGHT
     scene.camera = cam
+    for name, energy, offset, size in LIGHTS:
+        _light(scene, name, energy, centre + Vector(offset), size, centre)
     if scene.world is None:
         scene.world = bpy.data.worlds.new("facecast")
-    scene.world.color = (0.05, 0.05, 0.06)
-    scene.display.shading.color_type = "VERTEX"  # Workbench shows the painted colours
+    scene.world.color = (0.18, 0.18, 0.18)
+    shading = scene.display.shading
+    shading.light = "STUDIO"
+    shading.color_type = "VERTEX"  # Workbench shows the painted colours
+    shading.show_cavity = True
+    shading.cavity_type = "WORLD"
 
 
-def render_frames(scene, folder: Path, engine: str, size=(640, 480), frames=None) -> list[Path]:
-    """Render ``frames`` (default: the scene range) as PNG into ``folder``; returns the files."""
+def render_frames(
+    scene, folder: Path, engine: str, size=(640, 480), frames=None, progress=None
+) -> list[Path]:
+    """Render ``frames`` (default: the scene range) as PNG into ``folder``; returns the files.
+    ``progress(done, total)`` is called after each frame."""
     set_engine(scene, engine)
     scene.render.resolution_x, scene.render.resolution_y = size
     scene.render.resolution_percentage = 100
@@ -85,7 +138,7 @@ def render_frames(scene, folder: Path, engine: str, size=(640, 480), frames=None
         scene.cycles.device = "CPU"
     if scene.camera is None:
         frame_face(scene)
-    frames = frames if frames is not None else range(scene.frame_start, scene.frame_end + 1)
+    frames = list(frames if frames is not None else range(scene.frame_start, scene.frame_end + 1))
     out = []
     for i, f in enumerate(frames):
         scene.frame_set(f)
@@ -93,6 +146,40 @@ def render_frames(scene, folder: Path, engine: str, size=(640, 480), frames=None
         scene.render.filepath = str(path)
         bpy.ops.render.render(write_still=True)
         out.append(path)
+        if progress is not None:
+            progress(i + 1, len(frames))
+    return out
+
+
+def _is_sequence_folder(folder: Path) -> bool:
+    """An empty folder or one holding only an earlier render's ``frame_*.png``."""
+    return all(p.is_file() and p.name.startswith("frame_") and p.suffix == ".png"
+               for p in folder.iterdir())  # fmt: skip
+
+
+def render_sequence(scene, folder: str, engine: str = "workbench", size=(640, 480),
+                    progress=None) -> Path:  # fmt: skip
+    """Render the scene range as ``folder/frame_000000.png`` … (frame 0 is the range's first).
+    The frames are written beside ``folder`` and moved in when all are done, so a failed render
+    leaves no partial sequence; an existing ``folder`` is replaced only when it holds nothing
+    but an earlier sequence."""
+    import shutil
+
+    out = Path(folder)
+    if not out.parent.is_dir():
+        raise RuntimeError(f"{out.parent}: the output folder does not exist")
+    if out.exists() and not (out.is_dir() and _is_sequence_folder(out)):
+        raise RuntimeError(f"{out}: exists and is not an earlier frame sequence; not replaced")
+    part = out.with_name(f".{out.name}.part")
+    shutil.rmtree(part, ignore_errors=True)
+    part.mkdir()
+    try:
+        render_frames(scene, part, engine, size, progress=progress)
+        if out.exists():
+            shutil.rmtree(out)
+        os.replace(part, out)
+    finally:
+        shutil.rmtree(part, ignore_errors=True)
     return out
 
 
@@ -117,16 +204,17 @@ def encode(folder: Path, fps: float, output: Path, side_video: str | None = None
 
 
 def render_video(
-    scene, output: str, engine: str = "workbench", size=(640, 480), side_video: str | None = None
-) -> Path:
-    """Render the scene range to ``output`` (.mp4)."""
+    scene, output: str, engine: str = "workbench", size=(640, 480), side_video: str | None = None,
+    progress=None,
+) -> Path:  # fmt: skip
+    """Render the scene range to ``output`` (.mp4); ``progress(done, total)`` after each frame."""
     out = Path(output)
     if not out.parent.is_dir():
         raise RuntimeError(f"{out.parent}: the output folder does not exist")
     part = out.with_name(f".{out.name}.part{out.suffix}")
     try:
         with tempfile.TemporaryDirectory(prefix="facecast-render-") as tmp:
-            render_frames(scene, Path(tmp), engine, size)
+            render_frames(scene, Path(tmp), engine, size, progress=progress)
             encode(Path(tmp), scene.render.fps / scene.render.fps_base, part, side_video)
         os.replace(part, out)  # nothing half-written under the final name
     finally:

@@ -25,6 +25,7 @@ class FACECAST_PT_character(_Panel, bpy.types.Panel):
         row.operator("facecast.attach_board", icon="LINKED")
         col.prop(s, "board")
         col.prop(s, "mapping")
+        col.prop(s, "gaze")
 
 
 class FACECAST_PT_live(_Panel, bpy.types.Panel):

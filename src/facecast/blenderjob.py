@@ -8,6 +8,8 @@ from __future__ import annotations
 import json
 import os
 import subprocess
+import threading
+import time
 from pathlib import Path
 
 from facecast.errors import FacecastError
@@ -32,22 +34,49 @@ def blender_python() -> Path:
     )
 
 
-def run_job(job: dict, timeout: float = 3600) -> dict:
+#: The prefix of the job's progress lines (``facecast_blender.headless.PROGRESS``).
+PROGRESS = "facecast-progress: "
+
+
+def run_job(job: dict, timeout: float = 3600, progress=None) -> dict:
     """Run ``job`` (see ``facecast_blender.headless``); returns its result or raises the job's
-    one-line error."""
+    one-line error. ``progress(done, total)`` is called as the job renders each frame."""
     python = blender_python()
     try:
-        proc = subprocess.run(
+        proc = subprocess.Popen(
             [str(python), "-m", "facecast_blender.headless"],
-            input=json.dumps(job), capture_output=True, text=True, timeout=timeout,
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         )  # fmt: skip
-    except (OSError, subprocess.TimeoutExpired) as e:
+    except OSError as e:
         raise FacecastError(f"Blender did not run: {e}", file=str(python)) from e
-    lines = [ln for ln in proc.stdout.splitlines() if ln.strip()]
+    stderr: list[str] = []
+    reader = threading.Thread(target=lambda: stderr.extend(proc.stderr), daemon=True)
+    reader.start()
+    deadline = time.monotonic() + timeout
+    timer = threading.Timer(timeout, proc.kill)
+    timer.start()
+    out = []
+    try:
+        proc.stdin.write(json.dumps(job))
+        proc.stdin.close()
+        for line in proc.stdout:
+            if line.startswith(PROGRESS):
+                if progress is not None:
+                    done, total = line[len(PROGRESS) :].split()
+                    progress(int(done), int(total))
+                continue
+            out.append(line)
+        proc.wait()
+    finally:
+        timer.cancel()
+        reader.join(timeout=5)
+    if time.monotonic() > deadline and proc.returncode != 0:
+        raise FacecastError(f"Blender did not finish within {timeout:g} s", file=str(python))
+    lines = [ln.rstrip("\n") for ln in out if ln.strip()]
     last = lines[-1] if lines else ""
     if last.startswith("error: "):
         raise FacecastError(last[len("error: ") :])
     if proc.returncode != 0 or not last.startswith("{"):
-        tail = (proc.stderr.strip().splitlines() or ["no output"])[-1]
+        tail = ("".join(stderr).strip().splitlines() or ["no output"])[-1]
         raise FacecastError(f"the Blender job failed: {tail}", file=str(python))
     return json.loads(last)

@@ -9,7 +9,7 @@ from pathlib import Path
 from facecast.errors import FacecastError
 from facecast.export.rigcsv import write_rig_csv
 from facecast.retarget.engine import Retargeter, RigFrames
-from facecast.retarget.mapping import Mapping
+from facecast.retarget.mapping import DEFAULT_MAPPING, Mapping
 from facecast.rig import ControlRig
 from facecast.sources import read_frames
 
@@ -31,7 +31,7 @@ class RetargetResult:
 def retarget_file(
     input: str | os.PathLike,
     output: str | os.PathLike,
-    mapping: Mapping | str | os.PathLike = "paper",
+    mapping: Mapping | str | os.PathLike = DEFAULT_MAPPING,
     rig: ControlRig | str | os.PathLike | None = None,
 ) -> RetargetResult:
     """Read a frame file, retarget it and write the rig channels as CSV.

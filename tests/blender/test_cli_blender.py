@@ -32,6 +32,13 @@ def _cli(blender, *args):
     )
 
 
+def _blend(blender, take, out, *args):
+    """``facecast blend`` into ``out``; the scene must be written."""
+    proc = _cli(blender, "blend", str(take), "-o", str(out), *args)
+    assert proc.returncode == 0, proc.stderr
+    return out
+
+
 def test_blend_writes_a_scene_that_reopens_with_the_take(blender, short_take, tmp_path):
     out = tmp_path / "scene.blend"
     proc = _cli(blender, "blend", str(short_take), "-o", str(out))
@@ -104,8 +111,7 @@ def test_the_scene_has_painted_skin_brows_and_eyes(blender, short_take, tmp_path
     from facecast.character.scene import character_scene
     from facecast.rig.model import load_rig
 
-    out = tmp_path / "look.blend"
-    assert _cli(blender, "blend", str(short_take), "-o", str(out)).returncode == 0
+    out = _blend(blender, short_take, tmp_path / "look.blend")
     code = (
         "import bpy, json, sys; bpy.ops.wm.open_mainfile(filepath=sys.argv[1]); out = {}\n"
         "for o in bpy.data.objects:\n"
@@ -128,3 +134,106 @@ def test_the_scene_has_painted_skin_brows_and_eyes(blender, short_take, tmp_path
         got = info[tag]
         assert got["name"] == "facecast_colour" and got["linked"], tag
         np.testing.assert_allclose(np.reshape(got["colours"], (-1, 4)), colours, atol=1e-6)
+
+
+def test_render_writes_a_png_sequence_with_progress(blender, short_take, tmp_path):
+    """A folder as output: one PNG per frame, replaced as a whole on a second render; the job
+    reports each frame as it goes (the CLI's progress bar and time left)."""
+    from facecast.blenderjob import run_job
+    from facecast.takes import load_take
+
+    frames = tmp_path / "frames"
+    proc = _cli(blender, "render", str(short_take), "-o", str(frames), "--size", "64x48")
+    assert proc.returncode == 0, proc.stderr
+    curves = load_take(short_take).curves
+    last = int(curves.x.max())
+    names = sorted(p.name for p in frames.iterdir())
+    assert names == [f"frame_{i:06d}.png" for i in range(last + 1)]
+    assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in frames.iterdir())
+    assert not list(tmp_path.glob(".*part*"))
+    seen = []
+    import os
+
+    os.environ["FACECAST_BLENDER_PYTHON"] = str(blender.python)
+    try:
+        r = run_job({"take": str(short_take), "frames_dir": str(frames), "size": [32, 24]},
+                    progress=lambda done, total: seen.append((done, total)))  # fmt: skip
+    finally:
+        del os.environ["FACECAST_BLENDER_PYTHON"]
+    assert r["frames_dir"] == str(frames)
+    assert seen == [(i, last + 1) for i in range(1, last + 2)]
+    assert len(list(frames.iterdir())) == last + 1
+    # a folder that holds anything else is not replaced
+    other = tmp_path / "mine"
+    other.mkdir()
+    (other / "notes.txt").write_text("keep me")
+    proc = _cli(blender, "render", str(short_take), "-o", str(other), "--size", "32x24")
+    assert proc.returncode == 1 and "not an earlier frame sequence" in proc.stderr
+    assert [p.name for p in other.iterdir()] == ["notes.txt"]
+
+
+def test_portrait_camera_and_three_lights(blender, short_take, tmp_path):
+    """The camera frames the head (crown near the top edge, the eyes a little above the middle)
+    and the scene has key, fill and rim lights and a neutral grey background."""
+    out = _blend(blender, short_take, tmp_path / "frame.blend")
+    code = (
+        "import bpy, json, sys\n"
+        "from bpy_extras.object_utils import world_to_camera_view as w2c\n"
+        "from mathutils import Vector\n"
+        "bpy.ops.wm.open_mainfile(filepath=sys.argv[1]); sc = bpy.context.scene\n"
+        "ob = {o.get('facecast'): o for o in bpy.data.objects}\n"
+        "body = ob['body']; top = max((body.matrix_world @ v.co for v in body.data.vertices),"
+        " key=lambda p: p.z)\n"
+        "eye = [o.matrix_world @ (sum((Vector(b) for b in o.bound_box), Vector()) / 8)"
+        " for k, o in ob.items() if str(k).startswith('eye_')]\n"
+        "lights = sorted(o.name for o in bpy.data.objects if o.type == 'LIGHT')\n"
+        "print(json.dumps({'top': w2c(sc, sc.camera, top)[1],"
+        " 'eyes': [w2c(sc, sc.camera, e)[:2] for e in eye], 'lights': lights,"
+        " 'kinds': sorted({o.data.type for o in bpy.data.objects if o.type == 'LIGHT'}),"
+        " 'world': list(sc.world.color)}))"
+    )
+    info = run_code(blender.python, code, out)
+    assert 0.9 <= info["top"] <= 1.0  # the crown just inside the top edge
+    for x, y in info["eyes"]:
+        assert 0.3 < x < 0.7 and 0.5 < y < 0.7
+    assert info["lights"] == ["facecast_fill", "facecast_key", "facecast_rim"]
+    assert info["kinds"] == ["AREA"]
+    assert max(info["world"]) - min(info["world"]) < 1e-6 and 0.1 < info["world"][0] < 0.3
+
+
+def test_gaze_target_mode_aims_both_eyes_at_the_gaze_bone(blender, short_take, tmp_path):
+    """--gaze target: a Gaze bone in front of the face, both eyes aim at it (their view axis
+    passes through it), and they look where the rotation mode turns them (within the vergence
+    of a target 0.6 m away)."""
+    target = _blend(blender, short_take, tmp_path / "target.blend", "--gaze", "target")
+    rotation = _blend(blender, short_take, tmp_path / "rotation.blend", "--gaze", "rotation")
+    code = (
+        "import bpy, json, sys\n"
+        "bpy.ops.wm.open_mainfile(filepath=sys.argv[1]); sc = bpy.context.scene\n"
+        "arm = [o for o in bpy.data.objects if o.get('facecast') == 'face-board'][0]\n"
+        "out = {'gaze_bone': 'Gaze' in arm.data.bones, 'frames': []}\n"
+        "for f in range(sc.frame_start, sc.frame_end + 1, 7):\n"
+        "    sc.frame_set(f); row = {}\n"
+        "    for b in ('Eye_L', 'Eye_R'):\n"
+        "        m = arm.matrix_world @ arm.pose.bones[b].matrix\n"
+        "        row[b] = [list(m.translation), list(-m.col[1].xyz.normalized())]\n"
+        "    if out['gaze_bone']:\n"
+        "        row['Gaze'] = list(arm.matrix_world @ arm.pose.bones['Gaze'].head)\n"
+        "    out['frames'].append(row)\n"
+        "print(json.dumps(out))"
+    )
+    t, r = run_code(blender.python, code, target), run_code(blender.python, code, rotation)
+    assert t["gaze_bone"] and not r["gaze_bone"]
+    spread = []
+    for ft, fr in zip(t["frames"], r["frames"], strict=True):
+        gaze = np.array(ft["Gaze"])
+        for b in ("Eye_L", "Eye_R"):
+            pos, view = (np.array(v) for v in ft[b])
+            to = (gaze - pos) / np.linalg.norm(gaze - pos)
+            assert np.degrees(np.arccos(np.clip(to @ view, -1, 1))) < 0.5  # aims at the bone
+            other = np.array(fr[b][1])
+            spread.append(np.degrees(np.arccos(np.clip(view @ other, -1, 1))))
+    assert max(spread) < 4.0  # the same look, up to the eyes' convergence on the target
+    # the rotation mode's eyes really move (the test would pass on a frozen gaze otherwise)
+    views = np.array([f["Eye_L"][1] for f in r["frames"]])
+    assert np.degrees(np.arccos(np.clip(views @ views[0], -1, 1))).max() > 3.0

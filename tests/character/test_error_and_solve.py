@@ -133,3 +133,48 @@ def test_cli_evaluate_solve_heatmap_info(tmp_path, model):
     csv.write_text("time,jawOpen,mouthSmileLeft\n0,1,0\n1,0,1\n")
     r = run("mapping", "evaluate", "--mapping", "auto", "--poses", csv, "--json")
     assert [p["pose"] for p in json.loads(r.stdout)["poses"]] == ["row 1", "row 2"]
+
+
+def test_refit_keeps_the_authors_entries_and_lowers_the_error(model):
+    """``paper-fit``: only entries of the paper's matrix (same source, control and axes), the
+    paper's steps, the paper's side swap; measured closer to the directly driven face."""
+    from facecast.retarget.solve import refit
+
+    paper = load_mapping("paper")
+    fit = refit(paper, model)
+    allowed = {(e.source, e.control): e.offset for e in paper.entries}
+    for e in fit.entries:
+        assert (e.source, e.control) in allowed, (e.source, e.control)
+        base = allowed[(e.source, e.control)]
+        assert all(b != 0 for a, b in zip(e.offset, base, strict=True) if a != 0), e
+    assert fit.steps == paper.steps and fit.source_schema == paper.source_schema
+    rows = {}
+    for e in fit.entries:
+        rows.setdefault(e.source, {})[e.control] = e.offset
+    # FaceShift's right blink closes the MHX left lid, as in the authors' add-on, at full travel
+    # of the compressed slider (log_3.5(1 + d) = 0.25)
+    assert set(rows["EyeBlink_R"]) == {"PUpLid_L"}
+    assert rows["EyeBlink_R"]["PUpLid_L"][2] == pytest.approx(compress_inverse(0.25), abs=2e-3)
+    # the smile no longer raises the upper lip and shrugs the lower one (the paper's smirk)
+    assert set(rows["MouthSmile_L"]) <= {"PMouth_R", "PCheek_R"}
+    poses = standard_poses()
+    before = mapping_error(paper, poses=poses, model=model)
+    after = mapping_error(fit, poses=poses, model=model)
+    assert after.overall["mean_mm"] < 0.85 * before.overall["mean_mm"]
+    shipped = load_mapping("paper-fit")
+    key = {(e.source, e.control): e.offset for e in shipped.entries}
+    again = {(e.source, e.control): e.offset for e in fit.entries}
+    assert key.keys() == again.keys()
+    assert max(abs(a - b) for k in key for a, b in zip(key[k], again[k], strict=True)) < 1e-3
+
+
+def test_refit_of_an_unmirrored_mapping_stays_on_its_side(model):
+    from facecast.retarget.solve import refit
+
+    fit = refit("auto", model)
+    rows = {(e.source, e.control) for e in fit.entries}
+    assert ("eyeBlinkLeft", "PUpLid_L") in rows and ("eyeBlinkLeft", "PUpLid_R") not in rows
+    # auto is already the geometric optimum: re-solving its own support changes nothing much
+    a = mapping_error("auto", model=model).overall["mean_mm"]
+    b = mapping_error(fit, model=model).overall["mean_mm"]
+    assert b == pytest.approx(a, rel=0.1)

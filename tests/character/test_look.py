@@ -50,7 +50,10 @@ def test_brows_lie_above_the_eyes_and_move_with_the_brow_shapes(model):
     v = a.vertices[a.body]
     colours = skin_colours(a)
     assert colours.shape == (len(a.body), 4)
-    dark = colours[:, :3].sum(1) < 0.5 * sum(SKIN)  # at least half-way from skin to brow
+    from facecast.character.look import mpfb_regions
+
+    mouth = np.isin(a.body, mpfb_regions()["inside_mouth"])  # dark too, but not a brow
+    dark = (colours[:, :3].sum(1) < 0.5 * sum(SKIN)) & ~mouth  # half-way from skin to brow
     assert dark.sum() >= 16  # measured 24 (the hm08 brow region is coarse)
     assert colours[dark, :3].min() == pytest.approx(min(BROW), abs=1e-6)
     # above each eye centre, in front of the eyes, within the head's width
@@ -67,12 +70,41 @@ def test_brows_lie_above_the_eyes_and_move_with_the_brow_shapes(model):
         idx, _ = a.shape(name)
         moved |= {where[int(i)] for i in idx if int(i) in where}
     assert set(np.flatnonzero(dark)) <= moved
-    # the rest of the face is skin, except the lips (below the nose)
+    # the rest of the face is skin, except the lips and the inside of the mouth (below the nose)
     painted = np.abs(colours[:, :3] - SKIN).max(1) > 1e-6
     red = colours[:, 0] / colours[:, 1] > 1.7  # skin and brow blends are 1.55-1.6, the lips 1.87
     assert (painted == (red | (colours[:, :3].sum(1) < sum(SKIN) - 1e-6))).all()
-    lips = painted & red
-    assert lips.sum() > 20 and (v[lips, 2] < eye_z - 0.03).all()
+    lips = painted & red & ~mouth
+    assert lips.sum() > 100 and (v[lips, 2] < eye_z - 0.03).all()
+
+
+def test_lips_and_the_inside_of_the_mouth_come_from_mpfb2s_region_textures(model):
+    """The region lists are the CC0 textures sampled at the vertices' UVs (re-derived here from
+    the installed data); the lips are the frontmost part of the mouth, the inside of the mouth
+    lies behind them, and is painted dark."""
+    import sys
+
+    from facecast.character.look import MOUTH, mpfb_regions
+    from tests.conftest import ROOT
+
+    sys.path.insert(0, str(ROOT / "tools"))
+    try:
+        from build_regions import build
+    finally:
+        sys.path.pop(0)
+    fresh = build()
+    shipped = mpfb_regions()
+    for name in ("inside_mouth", "lips"):
+        assert shipped[name].tolist() == fresh[name], name
+    a = model.assets
+    lips, mouth = a.vertices[shipped["lips"]], a.vertices[shipped["inside_mouth"]]
+    assert len(lips) > 200 and len(mouth) > 300
+    eye_z = a.eye_centres[:, 2].mean()
+    assert (lips[:, 2] < eye_z - 0.04).all() and (np.abs(lips[:, 0]) < 0.035).all()
+    assert np.median(mouth[:, 1]) > lips[:, 1].max()  # behind the lips
+    colours = skin_colours(a)
+    rows = np.isin(a.body, shipped["inside_mouth"])
+    np.testing.assert_allclose(colours[rows, :3], [MOUTH] * rows.sum(), atol=1e-6)
 
 
 def test_the_scene_carries_the_colours(model):
@@ -91,8 +123,8 @@ def test_the_scene_carries_the_colours(model):
         np.testing.assert_allclose(scene.eye_colours[side][front, :3], EYE_COLOURS["pupil"])
 
 
-def test_lashes_teeth_and_tongue_come_with_the_body_and_follow_the_face_units(model):
-    from facecast.character.look import LASHES, TEETH, TONGUE
+def test_lashes_and_teeth_come_with_the_body_and_follow_the_face_units(model):
+    from facecast.character.look import LASHES, TEETH
     from facecast.character.scene import character_scene
     from facecast.rig.model import load_rig
 
@@ -104,13 +136,14 @@ def test_lashes_teeth_and_tongue_come_with_the_body_and_follow_the_face_units(mo
     assert (lash[:, 2] >= a.eye_centres[side, 2]).all()
     scene = character_scene(model, load_rig("mhx-panel"))
     n_body = len(a.body)
-    assert len(scene.vertices) == n_body + 122 + 136 + 226
-    order = np.concatenate([a.body, a.parts["lashes"], a.parts["teeth"], a.parts["tongue"]])
+    # not the helper tongue, which the jaw pushes forward between the lips
+    assert len(scene.vertices) == n_body + 122 + 136
+    order = np.concatenate([a.body, a.parts["lashes"], a.parts["teeth"]])
     np.testing.assert_allclose(scene.vertices, a.vertices[order], atol=1e-7)
-    for part, colour in (("lashes", LASHES), ("teeth", TEETH), ("tongue", TONGUE)):
+    for part, colour in (("lashes", LASHES), ("teeth", TEETH)):
         rows = np.isin(order, a.parts[part])
         np.testing.assert_allclose(scene.colours[rows, :3], [colour] * rows.sum(), atol=1e-6)
-    # jawOpen moves the lower teeth and the tongue in the scene exactly as the CC0 target does
+    # jawOpen moves the lower teeth in the scene exactly as the CC0 target does
     s = scene.shapes.index("jawOpen")
     idx, d = a.shape("jawOpen")
     pos = {int(v): i for i, v in enumerate(order)}

@@ -106,7 +106,7 @@ def test_missing_input_file(tmp_path):
     [
         (
             ["--mapping", "nonesuch"],
-            "nonesuch: no such mapping (presets: auto, auto-faceshift, paper)",
+            "nonesuch: no such mapping (presets: auto, auto-faceshift, paper, paper-fit)",
         ),
         (["--rig", "nonesuch"], "nonesuch: no such rig (built-in rigs: arkit-board, mhx-panel)"),
     ],

@@ -12,6 +12,7 @@ from facecast.anim.bake import OneEuro, bake
 from facecast.anim.simplify import simplify_samples
 from facecast.anim.store import curves_from_baked, curves_from_set, sample, set_from_curves
 from facecast.errors import TakeError
+from facecast.retarget.mapping import DEFAULT_MAPPING
 from facecast.rig import load_rig
 from facecast.takes import Take, load_take
 
@@ -21,7 +22,7 @@ __all__ = ["SimplifyReport", "bake_take", "sampled_table", "simplify_take"]
 def bake_take(
     path: str | os.PathLike,
     fps: float = 30.0,
-    mapping: str = "paper",
+    mapping: str = DEFAULT_MAPPING,
     rig: str | None = None,
     filter: OneEuro | None = None,
     output: str | os.PathLike | None = None,

@@ -5,14 +5,18 @@ The hm08 helper eyeballs have 72 vertices each, too few to carry an iris, and th
 eyebrow asset. So :func:`eyeball` builds a finer sphere at each helper eye's centre and radius
 (its pole on the character's forward axis, −Y) coloured sclera → limbal ring → iris → pupil, and
 :func:`skin_colours` colours the body's vertices: a skin tone, the eyebrows (the vertices the
-brow shapes move, in a band above each eye, darkest along the brow's centre line), and the lips
-(the vertices the lip-roll shapes move, below the nose), and the helper upper lashes, teeth
-and tongue that the face units move with the body. Colours are per vertex, linear RGBA in
-[0, 1], so they follow every shape key; Workbench shows them as the colour attribute, and EEVEE
-and Cycles through a material that reads the attribute.
+brow shapes move, in a band above each eye, darkest along the brow's centre line), the lips
+(MPFB2's lips texture), the inside of the mouth (MPFB2's inside-mouth texture, dark), and the
+helper upper lashes and teeth that the face units move with the body. Colours are per vertex,
+linear RGBA in [0, 1], so they follow every shape key; Workbench shows them as the colour
+attribute, and EEVEE and Cycles through a material that reads the attribute.
 """
 
 from __future__ import annotations
+
+import json
+from functools import cache
+from importlib import resources
 
 import numpy as np
 
@@ -24,7 +28,7 @@ BROW = (0.035, 0.022, 0.015)
 LIPS = (0.50, 0.20, 0.18)
 LASHES = (0.02, 0.015, 0.012)
 TEETH = (0.78, 0.74, 0.64)
-TONGUE = (0.45, 0.13, 0.12)
+MOUTH = (0.09, 0.02, 0.02)
 EYE_COLOURS = {
     "sclera": (0.80, 0.78, 0.74),
     "limbus": (0.05, 0.035, 0.025),
@@ -33,8 +37,6 @@ EYE_COLOURS = {
 }
 #: Angular radii (degrees from the eye's forward axis) of the pupil, iris and limbal ring.
 PUPIL_DEG, IRIS_DEG, LIMBUS_DEG = 11.0, 27.0, 31.0
-#: A lip vertex is one its lip's roll shape moves by at least this share of its largest move.
-LIP_SHARE = 0.5
 
 
 def eyeball(centre, radius: float, rings: int = 24, segments: int = 32):
@@ -105,14 +107,23 @@ def _moved(assets, names, body_index: np.ndarray) -> np.ndarray:
     return out
 
 
+@cache
+def mpfb_regions() -> dict[str, np.ndarray]:
+    """hm08 vertex numbers of MPFB2's region textures (``data/regions.json``, written by
+    ``tools/build_regions.py`` from the CC0 textures): ``inside_mouth`` and ``lips``."""
+    raw = json.loads(
+        resources.files("facecast.character").joinpath("data/regions.json").read_text()
+    )
+    return {k: np.asarray(v, np.int64) for k, v in raw.items() if k != "source"}
+
+
 def skin_colours(assets, body_index: np.ndarray | None = None) -> np.ndarray:
     """(B, 4) linear RGBA per body vertex: skin, eyebrows and lips.
 
     Eyebrows: the vertices the brow shapes move by at least 35 % of their largest displacement,
     within a band from 0.55 to 1.9 eye radii above each eye centre and 0.2 to 2.4 eye radii out
-    from the eye's inner side, in front of the eye; darkest along the band's centre line. Lips:
-    the vertices the lip-roll shapes move by at least 40 % of their largest displacement, below
-    the nose (under the eyes by 2.6 eye radii).
+    from the eye's inner side, in front of the eye; darkest along the band's centre line. Lips
+    and the inside of the mouth: MPFB2's region textures (:func:`mpfb_regions`).
     """
     body_index = assets.body if body_index is None else body_index
     v = assets.vertices[body_index].astype(np.float64)
@@ -136,17 +147,15 @@ def skin_colours(assets, body_index: np.ndarray | None = None) -> np.ndarray:
         core = np.clip(1.0 - np.abs(up - mid) / 0.6, 0.0, 1.0)
         brow = np.maximum(brow, np.where(band, core, 0.0))
     brow *= brow_moved >= 0.35 * brow_moved.max()
-    below = v[:, 2] < assets.eye_centres[:, 2].mean() - 2.6 * radius
-    lips = np.zeros(len(v), bool)
-    for name in ("mouthRollUpper", "mouthRollLower"):  # each lip by its own roll shape
-        moved = _moved(assets, [name], skin_index)
-        lips |= moved >= LIP_SHARE * moved.max()
-    lips &= below & (v[:, 1] < assets.eye_centres[0, 1])
+    regions = mpfb_regions()
+    lips = np.isin(body_index, regions["lips"])  # MPFB2's lips texture
+    mouth = np.isin(body_index, regions["inside_mouth"]) & skin
     brow *= skin
-    lips &= skin
+    lips &= skin & ~mouth
     t = np.clip(brow * 1.6, 0.0, 1.0)[:, None]
     out[:, :3] = out[:, :3] * (1 - t) + np.asarray(BROW) * t
     out[lips, :3] = 0.5 * out[lips, :3] + 0.5 * np.asarray(LIPS)  # a tint, not paint
-    for part, colour in (("lashes", LASHES), ("teeth", TEETH), ("tongue", TONGUE)):
+    out[mouth, :3] = MOUTH  # the inside of the mouth: dark, so an open mouth reads as open
+    for part, colour in (("lashes", LASHES), ("teeth", TEETH)):
         out[np.isin(body_index, assets.parts.get(part, [])), :3] = colour
     return out

@@ -32,6 +32,8 @@ from facecast.character.model import FaceModel
 from facecast.rig.model import ControlRig
 
 __all__ = [
+    "GAZE_BONE",
+    "GAZE_DISTANCE",
     "BoardScene",
     "BoneSpec",
     "ChannelTarget",
@@ -40,7 +42,19 @@ __all__ = [
     "board_scene",
     "channel_targets",
     "character_scene",
+    "gaze_direction",
+    "gaze_target",
 ]
+
+#: The hm08 helper parts that are shown with the body.
+SHOWN_PARTS = ("lashes", "teeth")
+
+#: The gaze-target mode (as in the MHX rig): a ``Gaze`` bone this far (m) in front of the eyes,
+#: a child of the neck; both eyes aim at it (Damped Track) and the take moves it. The paper's
+#: add-on places its target 6 units in front of the eye (``GAZE_DISTANCE = 6``,
+#: mhx-face-panel §9.6), in MakeHuman 1.0's decimetre units: 0.6 m.
+GAZE_BONE = "Gaze"
+GAZE_DISTANCE = 0.6
 
 #: Where the face board stands, relative to the head pivot (metres), and its size.
 BOARD_OFFSET = (0.22, -0.05, 0.05)
@@ -209,6 +223,26 @@ def _fixed_bones(rig: ControlRig, pivot: np.ndarray, eye_centres: np.ndarray) ->
     return out
 
 
+def gaze_direction(pitch_deg: np.ndarray, yaw_deg: np.ndarray) -> np.ndarray:
+    """(F, 3) unit view directions of an eye bone posed with Euler XYZ (pitch about x, yaw about
+    z, degrees) from rest looking along −y (the face looks at −y):
+    R_z(yaw) R_x(pitch) (0, −1, 0)."""
+    p = np.radians(np.asarray(pitch_deg, np.float64))
+    y = np.radians(np.asarray(yaw_deg, np.float64))
+    return np.stack([np.cos(p) * np.sin(y), -np.cos(p) * np.cos(y), -np.sin(p)], axis=-1)
+
+
+def gaze_target(eyes_deg: np.ndarray, distance: float = GAZE_DISTANCE) -> np.ndarray:
+    """(F, 3) pose location of the ``Gaze`` bone (resting ``distance`` in front of the point
+    between the eyes, identity orientation) that makes both eyes look where the eye-bone
+    angles ``eyes_deg`` (F, 4: left pitch, left yaw, right pitch, right yaw, degrees, the rig's
+    eye channels) point: the mean of the two view directions at ``distance``."""
+    e = np.asarray(eyes_deg, np.float64)
+    d = (gaze_direction(e[:, 0], e[:, 1]) + gaze_direction(e[:, 2], e[:, 3])) / 2
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    return distance * (d - np.array([0.0, -1.0, 0.0]))
+
+
 def channel_targets(rig: ControlRig) -> dict[str, ChannelTarget]:
     """Where each rig channel lives on the armature built by :func:`character_scene`."""
     targets: dict[str, ChannelTarget] = {}
@@ -275,8 +309,11 @@ def character_scene(
     ``extra_shapes`` (of the model's) are added as shape keys without drivers (the ``--direct``
     render keys every ARKit shape itself)."""
     a = model.assets
-    # the body and the helper geometry the face units move with it (lashes, teeth, tongue)
-    body = np.concatenate([a.body, *a.parts.values()]).astype(np.int64)
+    # the body and the helper geometry the face units move with it: the upper lashes and the
+    # teeth. Not the helper tongue: a fitting proxy that the jaw pushes forward between the lips,
+    # where it fills an open mouth (the inside of the mouth is painted dark instead).
+    parts = [a.parts[k] for k in SHOWN_PARTS if k in a.parts]
+    body = np.concatenate([a.body, *parts]).astype(np.int64)
     vertices, loops, start, total = _submesh(a.vertices, a.faces, body)
     wanted = {d.shape for d in rig.drivers} | (set(extra_shapes) & set(model.shape_names))
     driven = sorted(wanted, key=model.shape_names.index)

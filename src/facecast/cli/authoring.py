@@ -8,6 +8,7 @@ import typer
 from rich.console import Console
 
 from facecast.errors import FacecastError
+from facecast.retarget.mapping import DEFAULT_MAPPING
 
 
 def register(app: typer.Typer) -> None:
@@ -21,7 +22,7 @@ def bake(
     filter: str = typer.Option(
         None, "--filter", help="one-euro to smooth jitter (off by default)."
     ),
-    mapping: str = typer.Option("paper", "--mapping", "-m", help="Mapping preset or file."),
+    mapping: str = typer.Option(DEFAULT_MAPPING, "--mapping", "-m", help="Mapping preset or file."),
     rig: str = typer.Option(None, "--rig", help="Rig id or file (default: the mapping's)."),
     output: Path = typer.Option(None, "-o", "--output", help="Write here instead of in place."),
 ) -> None:

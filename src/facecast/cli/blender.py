@@ -7,6 +7,14 @@ from pathlib import Path
 
 import typer
 from rich.console import Console
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
 
 from facecast.errors import FacecastError
 
@@ -14,6 +22,19 @@ DIRECT_HELP = (
     "Drive the character's ARKit shapes straight from the take's tracker weights, bypassing "
     "mapping and rig (the upper bound the judge compares the rig-driven render with)."
 )
+
+
+GAZE_HELP = (
+    "How the eyes follow the take: rotation (each eye bone turns by the tracker's angles) or "
+    "target (both eyes aim at a Gaze bone in front of the face, keyed from those angles; the MHX "
+    "rig's mode)."
+)
+
+
+def _gaze(gaze: str) -> str:
+    if gaze not in ("rotation", "target"):
+        raise FacecastError(f"--gaze must be rotation or target (not {gaze!r})")
+    return gaze
 
 
 def register(app: typer.Typer) -> None:
@@ -32,20 +53,27 @@ def blend(
     output: Path = typer.Option(..., "-o", "--output", help="The .blend to write."),
     assets: str = typer.Option(None, "--assets", help="MakeHuman data folder or packed .npz."),
     direct: bool = typer.Option(False, "--direct", help=DIRECT_HELP),
+    gaze: str = typer.Option("rotation", "--gaze", help=GAZE_HELP),
 ) -> None:
     """Write a Blender scene: the character, its face board and the take as its action."""
     if output.suffix != ".blend":
         raise FacecastError("the output must end in .blend", file=str(output))
     from facecast.blenderjob import run_job
 
-    job = {"take": _take(take), "blend": str(output.resolve()), "assets": assets, "direct": direct}
+    job = {"take": _take(take), "blend": str(output.resolve()), "assets": assets, "direct": direct,
+           "gaze": _gaze(gaze)}  # fmt: skip
     r = run_job(job)
     Console(stderr=True).print(f"{r['frames']} frames at {r['fps']} fps -> {r['blend']}")
 
 
 def render(
     take: Path = typer.Argument(..., help="A baked take (.fctake)."),
-    output: Path = typer.Option(..., "-o", "--output", help="The .mp4 to write."),
+    output: Path = typer.Option(
+        ...,
+        "-o",
+        "--output",
+        help="The .mp4 to write, or a folder for a PNG sequence (frame_000000.png, …).",
+    ),
     engine: str = typer.Option("workbench", "--engine", help="workbench, eevee or cycles."),
     size: str = typer.Option("640x480", "--size", help="Width x height in pixels."),
     side_video: Path = typer.Option(
@@ -53,6 +81,7 @@ def render(
     ),
     assets: str = typer.Option(None, "--assets", help="MakeHuman data folder or packed .npz."),
     direct: bool = typer.Option(False, "--direct", help=DIRECT_HELP),
+    gaze: str = typer.Option("rotation", "--gaze", help=GAZE_HELP),
 ) -> None:
     """Render the take on the character to a video (frames by Blender, encoded by ffmpeg)."""
     m = re.fullmatch(r"(\d+)x(\d+)", size)
@@ -60,24 +89,35 @@ def render(
         raise FacecastError(f"--size must be WIDTHxHEIGHT, e.g. 640x480 (not {size!r})")
     if engine not in ("workbench", "eevee", "cycles"):
         raise FacecastError(f"--engine must be workbench, eevee or cycles (not {engine!r})")
-    if output.suffix != ".mp4":
-        raise FacecastError("the output must end in .mp4", file=str(output))
+    sequence = output.suffix == "" or output.is_dir()
+    if not sequence and output.suffix != ".mp4":
+        raise FacecastError("the output must end in .mp4 or be a folder", file=str(output))
+    if sequence and side_video is not None:
+        raise FacecastError("--side-video needs a video output (.mp4)", file=str(output))
     if side_video is not None and not side_video.exists():
         raise FacecastError("no such video", file=str(side_video))
     from facecast.blenderjob import run_job
 
     job = {
         "take": _take(take),
-        "render": str(output.resolve()),
+        ("frames_dir" if sequence else "render"): str(output.resolve()),
         "engine": engine,
         "size": [int(m[1]), int(m[2])],
         "side_video": str(side_video.resolve()) if side_video else None,
         "assets": assets,
         "direct": direct,
+        "gaze": _gaze(gaze),
     }
-    r = run_job(job)
+    con = Console(stderr=True)
+    with Progress(
+        TextColumn("rendering"), BarColumn(), MofNCompleteColumn(), TextColumn("frames"),
+        TimeElapsedColumn(), TextColumn("left"), TimeRemainingColumn(), console=con,
+        transient=True,
+    ) as bar:  # fmt: skip
+        task = bar.add_task("render", total=None)
+        r = run_job(job, progress=lambda done, total: bar.update(task, completed=done, total=total))
     fps = r["frames"] / r["render_s"] if r["render_s"] else 0.0
-    Console(stderr=True).print(
+    con.print(
         f"{r['frames']} frames ({engine}, {size}) in {r['render_s']:.1f} s ({fps:.1f} frames/s) "
-        f"-> {r['video']}"
+        f"-> {r.get('video') or r['frames_dir']}"
     )

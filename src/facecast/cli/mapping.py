@@ -10,7 +10,7 @@ from rich.console import Console
 from rich.table import Table
 
 from facecast.retarget.describe import describe_mapping
-from facecast.retarget.mapping import load_mapping
+from facecast.retarget.mapping import DEFAULT_MAPPING, load_mapping
 
 mapping_app = typer.Typer(
     help="Inspect mappings from tracker channels to the rig.", no_args_is_help=True
@@ -24,7 +24,7 @@ def register(app: typer.Typer) -> None:
 
 @mapping_app.command("show")
 def show(
-    mapping: str = typer.Argument("paper", help="Mapping preset id or file."),
+    mapping: str = typer.Argument(DEFAULT_MAPPING, help="Mapping preset id or file."),
     as_json: bool = typer.Option(False, "--json", help="Print the summary as JSON."),
 ) -> None:
     """Summarise a mapping: source schema, rig, non-zero entries per control, steps."""
@@ -66,7 +66,7 @@ def show(
 @mapping_app.command("evaluate")
 def evaluate(
     mapping: str = typer.Option(
-        "paper", "--mapping", "-m", help="paper, auto, auto-faceshift or a file."
+        DEFAULT_MAPPING, "--mapping", "-m", help="A preset (mapping show lists them) or a file."
     ),
     rig: str = typer.Option(None, "--rig", help="Rig id or file (default: the mapping's)."),
     poses: Path = typer.Option(
@@ -131,11 +131,32 @@ def solve(
     )
 
 
+@mapping_app.command("refit")
+def refit_cmd(
+    output: Path = typer.Option(..., "-o", "--output", help="Mapping file to write."),
+    base: str = typer.Option("paper", "--mapping", "-m", help="The mapping to re-fit."),
+    ridge: float = typer.Option(1e-3, help="Tikhonov weight keeping rows small."),
+) -> None:
+    """Re-fit a mapping to the CC0 face keeping its art direction: the same entries (controls
+    and axes), their values re-solved so the rig reproduces each source shape."""
+    from facecast.retarget.error import mapping_error
+    from facecast.retarget.solve import refit
+
+    before = mapping_error(base).overall
+    m = refit(base, ridge=ridge)
+    m.save(output)
+    o = mapping_error(m).overall
+    Console(stderr=True, soft_wrap=True).print(
+        f"{len(m.entries)} entries -> {output}; standard poses: mean {before['mean_mm']:.3f} -> "
+        f"{o['mean_mm']:.3f} mm, p95 {before['p95_mm']:.3f} -> {o['p95_mm']:.3f} mm"
+    )
+
+
 @mapping_app.command("heatmap")
 def heatmap(
     output: Path = typer.Option(..., "-o", "--output", help="PNG to write."),
     mapping: str = typer.Option(
-        "paper", "--mapping", "-m", help="paper, auto, auto-faceshift or a file."
+        DEFAULT_MAPPING, "--mapping", "-m", help="A preset (mapping show lists them) or a file."
     ),
     pose: str = typer.Option(
         "happiness", "--pose", help="A pose of the standard set (e.g. jawOpen, fear)."

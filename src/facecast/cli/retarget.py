@@ -8,6 +8,7 @@ import typer
 from rich.console import Console
 
 from facecast.pipeline import retarget_file
+from facecast.retarget.mapping import DEFAULT_MAPPING
 
 
 def register(app: typer.Typer) -> None:
@@ -23,7 +24,9 @@ def retarget(
         show_default=False,
     ),
     output: Path = typer.Option(..., "-o", "--output", help="Rig-channel CSV to write."),
-    mapping: str = typer.Option("paper", "--mapping", "-m", help="Mapping preset id or file."),
+    mapping: str = typer.Option(
+        DEFAULT_MAPPING, "--mapping", "-m", help="Mapping preset id or file."
+    ),
     rig: str = typer.Option(None, "--rig", help="Rig id or file (default: the mapping's rig)."),
 ) -> None:
     """Retarget tracker frames onto the facial control rig (paper §4)."""

@@ -13,6 +13,7 @@ from facecast.demo.performance import six_emotions
 from facecast.errors import FacecastError
 from facecast.export.framecsv import write_frames_csv
 from facecast.pipeline import retarget_file
+from facecast.retarget.mapping import DEFAULT_MAPPING
 from facecast.sources.record import journal_path, record
 from facecast.sources.send import send_frames
 from facecast.sources.transport import Receiver
@@ -80,7 +81,7 @@ def author(take: Path, out: Path) -> dict:
     from facecast.gesticon import Gesticon
 
     baked = out / "take_baked.fctake"
-    bake_take(take, 30.0, "paper", output=baked)
+    bake_take(take, 30.0, DEFAULT_MAPPING, output=baked)
     simple = simplify_take(baked, 0.002, output=out / "take_simplified.fctake")
     db = out / "gesticon.sqlite"
     db.unlink(missing_ok=True)
@@ -115,7 +116,7 @@ def run_demo(out: str | Path, *, top: int = 4) -> DemoReport:
     take, stats = stream_and_record(
         batch, out / "take_livelinkface.fctake", meta={"labels": labels}
     )
-    result = retarget_file(take, out / "rig_mhx-panel.csv", "paper")
+    result = retarget_file(take, out / "rig_mhx-panel.csv", DEFAULT_MAPPING)
     authoring = author(take, out)
     frames = result.rig_frames
     n_ctrl = frames.rig.n_control_channels

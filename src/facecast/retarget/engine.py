@@ -32,7 +32,7 @@ import numpy as np
 from facecast.channels import Schema, conversion_matrix, get_schema
 from facecast.errors import MappingError
 from facecast.frames import FrameBatch
-from facecast.retarget.mapping import Mapping, load_mapping
+from facecast.retarget.mapping import DEFAULT_MAPPING, Mapping, load_mapping
 from facecast.rig import ControlRig, load_rig
 
 __all__ = ["Plan", "Retargeter", "RigFrames", "retarget"]
@@ -373,7 +373,7 @@ class Retargeter:
     Parameters
     ----------
     mapping : Mapping, preset id or path
-        Default ``"paper"``.
+        Default :data:`~facecast.retarget.mapping.DEFAULT_MAPPING`.
     rig : ControlRig, rig id or path, optional
         Default: the rig the mapping names.
 
@@ -386,7 +386,7 @@ class Retargeter:
 
     def __init__(
         self,
-        mapping: Mapping | str | os.PathLike = "paper",
+        mapping: Mapping | str | os.PathLike = DEFAULT_MAPPING,
         rig: ControlRig | str | os.PathLike | None = None,
     ) -> None:
         self.mapping = mapping if isinstance(mapping, Mapping) else load_mapping(mapping)
@@ -424,7 +424,7 @@ class Retargeter:
 
 def retarget(
     batch: FrameBatch,
-    mapping: Mapping | str | os.PathLike = "paper",
+    mapping: Mapping | str | os.PathLike = DEFAULT_MAPPING,
     rig: ControlRig | str | os.PathLike | None = None,
 ) -> RigFrames:
     """Retarget a whole take at once (frames before any tracked frame are neutral)."""

@@ -20,7 +20,11 @@ from facecast.channels import get_schema, schema_ids
 from facecast.errors import MappingError
 from facecast.textfiles import check_format, read_json, write_atomic
 
-__all__ = ["DEFAULT_STEPS", "Entry", "Mapping", "load_mapping", "mapping_ids"]
+__all__ = ["DEFAULT_MAPPING", "DEFAULT_STEPS", "Entry", "Mapping", "load_mapping", "mapping_ids"]
+
+#: The mapping used wherever none is named (the core, every CLI command, the extension), chosen
+#: by the judge's measured figures (README, "The judge").
+DEFAULT_MAPPING = "paper"
 
 FORMAT = "facecast.mapping"
 VERSION = 1

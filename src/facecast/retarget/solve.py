@@ -26,7 +26,7 @@ from facecast.retarget.mapping import Mapping, load_mapping, parse_mapping
 from facecast.rig import ControlRig, load_rig
 from facecast.rig.drivers import DriverMatrix
 
-__all__ = ["compress_inverse", "set_row", "solve_from_examples", "solve_geometric"]
+__all__ = ["compress_inverse", "refit", "set_row", "solve_from_examples", "solve_geometric"]
 
 BASE = 3.5
 JAW_TERMS = {
@@ -102,14 +102,8 @@ def solve_geometric(
     rig = rig if isinstance(rig, ControlRig) else load_rig(rig)
     if source_schema not in JAW_TERMS:
         raise MappingError(f"solving supports arkit52 and faceshift51, not {source_schema!r}")
-    drivers = DriverMatrix.build(rig, model.shape_names)
-    pos, neg = drivers.linear_parts()
     nc = rig.n_control_channels
-    lo, hi = rig.limits
-    g = np.concatenate([pos[:nc], neg[:nc]])  # (2nc, S): shape weights per unit of u+ / u−
-    design = (g @ model.deltas).T.astype(np.float64)  # (3R, 2nc)
-    ub = np.concatenate([hi[:nc], -lo[:nc]])
-    lam = math.sqrt(ridge) * float(np.abs(design).max())
+    design, lam, ub = _design(model, rig, ridge)
     a = np.vstack([design, lam * np.eye(2 * nc)])
     arkit_rows: dict[str, np.ndarray] = {}
     for name in get_schema("arkit52").channels:
@@ -149,6 +143,124 @@ def solve_geometric(
         "steps": _steps(log_compression, JAW_TERMS[schema_id]),
     }
     return parse_mapping(data, f"{mid} (solved)")
+
+
+def _design(model: FaceModel, rig: ControlRig, ridge: float):
+    """The geometric problem: (3R + 2nc, 2nc) design with its ridge rows, and the upper bounds
+    of the positive and negative parts of every control axis."""
+    drivers = DriverMatrix.build(rig, model.shape_names)
+    pos, neg = drivers.linear_parts()
+    nc = rig.n_control_channels
+    lo, hi = rig.limits
+    g = np.concatenate([pos[:nc], neg[:nc]])  # (2nc, S): shape weights per unit of u+ / u−
+    design = (g @ model.deltas).T.astype(np.float64)  # (3R, 2nc)
+    lam = math.sqrt(ridge) * float(np.abs(design).max())
+    return design, lam, np.concatenate([hi[:nc], -lo[:nc]])
+
+
+def _side(name: str) -> str | None:
+    for suffix, side in (("_L", "L"), ("_R", "R"), ("Left", "L"), ("Right", "R")):
+        if name.endswith(suffix):
+            return side
+    return None
+
+
+def _mirror(name: str) -> str:
+    for a, b in (("Left", "Right"), ("Right", "Left"), ("_L", "_R"), ("_R", "_L")):
+        if name.endswith(a):
+            return name[: -len(a)] + b
+    return name
+
+
+def _swaps_sides(entries: list[dict]) -> bool:
+    """Whether a mapping's sided sources drive mostly the opposite side's controls."""
+    same = other = 0
+    for e in entries:
+        a, b = _side(e["source"]), _side(e["control"])
+        if a and b:
+            same += a == b
+            other += a != b
+    return other > same
+
+
+def refit(
+    base: Mapping | str = "paper",
+    model: FaceModel | None = None,
+    ridge: float = 1e-3,
+    threshold: float = 1e-3,
+    mapping_id: str | None = None,
+) -> Mapping:
+    """``base`` re-solved for the CC0 face, keeping its art direction: every row keeps the
+    base's entries (the same controls and axes) and only their values change (sign included), to
+    the bounded least-squares values whose drivers reproduce the source shape's CC0 offsets best
+    (FaceShift channels: their ARKit counterpart's shape; the other side's when the base swaps
+    sides, as the paper's add-on does). The base's steps stay as they are (log compression, the
+    brows' range gain, jaw, head, gaze); sources with no CC0 shape keep their row. Entries
+    solved below ``threshold`` (control units) are dropped (listed in the description)."""
+    base = base if isinstance(base, Mapping) else load_mapping(base)
+    model = model or FaceModel.load()
+    rig = load_rig(base.rig)
+    nc = rig.n_control_channels
+    design, lam, ub = _design(model, rig, ridge)
+    steps = base.steps
+    log = steps["log_compression"]["enabled"]
+    gain = steps["range_gain"]
+    gained = set(gain["controls"]) if gain["enabled"] else set()
+    if base.source_schema == "arkit52":
+        shape_of = {n: n for n in get_schema("arkit52").channels}
+    else:
+        shape_of = {p.src: p.dst for p in conversion_pairs(base.source_schema, "arkit52")}
+    data = base.to_dict()
+    mirrored = _swaps_sides(data["entries"])
+    if mirrored:  # the paper drives the other side (mhx-face-panel §9.9): so does its refit
+        shape_of = {k: _mirror(v) for k, v in shape_of.items()}
+    by_source: dict[str, list[dict]] = {}
+    for e in data["entries"]:
+        by_source.setdefault(e["source"], []).append(e)
+    entries, dropped = [], []
+    for source, rows in by_source.items():
+        shape = shape_of.get(source)
+        if shape not in model.index:
+            entries += rows
+            continue
+        cols, where = [], []
+        for e in rows:
+            for k, v in enumerate(e["offset"]):
+                if v:  # both sides of the axis: the CC0 shape may want the other direction
+                    at = rig.index[f"{e['control']}.{'xyz'[k]}"]
+                    cols += [at, nc + at]
+                    where.append((e, k))
+        a = np.vstack([design[:, cols], lam * np.eye(len(cols))])
+        b = np.concatenate(
+            [model.deltas[model.index[shape]].astype(np.float64), np.zeros(len(cols))]
+        )
+        res = lsq_linear(a, b, bounds=(np.zeros(len(cols)), ub[cols]), method="bvls", max_iter=500)
+        new = {id(e): [0.0, 0.0, 0.0] for e in rows}
+        for (e, k), u in zip(where, res.x[0::2] - res.x[1::2], strict=True):
+            if abs(u) < threshold:
+                continue
+            if e["control"] in gained:  # the step doubles these before the limits
+                u /= gain["gain"]
+            d = float(compress_inverse(u)) if log else float(u)
+            new[id(e)][k] = round(d, 6)
+        for e in rows:
+            if any(new[id(e)]):
+                entries.append({**e, "offset": new[id(e)]})
+            else:
+                dropped.append(f"{source}→{e['control']}")
+    mid = mapping_id or f"{base.id}-fit"
+    data.update(
+        id=mid,
+        description=(
+            f"{base.id} re-fitted to the CC0 face by facecast: the authors' entries (the same "
+            "controls and axes), their values re-solved by bounded least squares so that "
+            f"the rig reproduces each source shape's CC0 offsets (ridge {ridge:g}); steps as in "
+            f"{base.id}." + (f" Solved to 0 and dropped: {', '.join(dropped)}." if dropped else "")
+        ),
+        provenance=f"facecast mapping refit {base.id} (facecast.retarget.solve.refit)",
+        entries=entries,
+    )
+    return parse_mapping(data, f"{mid} (refitted)")
 
 
 def solve_from_examples(
