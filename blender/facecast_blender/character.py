@@ -33,10 +33,11 @@ def _mesh(name: str, vertices, loops, loop_start, loop_total) -> bpy.types.Mesh:
 COLOUR = "facecast_colour"
 
 
-def paint(ob, colours, name: str, roughness: float = 0.55) -> None:
+def paint(ob, colours, name: str, surface: dict | None = None) -> None:
     """Give ``ob`` its per-vertex colours (linear RGBA) as the active colour attribute, which
     Workbench shows (colour type *Attribute*), and a material that renders them in EEVEE and
-    Cycles (Color Attribute → Principled BSDF base colour)."""
+    Cycles (Color Attribute → Principled BSDF base colour) with the ``surface`` settings
+    (Principled inputs by name, MPFB2's: ``CharacterScene.materials``)."""
     me = ob.data
     attr = me.color_attributes.new(COLOUR, "FLOAT_COLOR", "POINT")
     attr.data.foreach_set("color", np.asarray(colours, np.float32).ravel())
@@ -50,7 +51,8 @@ def paint(ob, colours, name: str, roughness: float = 0.55) -> None:
     col = nodes.new("ShaderNodeVertexColor")
     col.layer_name = COLOUR
     mat.node_tree.links.new(col.outputs["Color"], bsdf.inputs["Base Color"])
-    bsdf.inputs["Roughness"].default_value = roughness
+    for socket, value in (surface or {}).items():
+        bsdf.inputs[socket].default_value = value
     mat.diffuse_color = (*np.asarray(colours, np.float32)[:, :3].mean(axis=0), 1.0)
     me.materials.append(mat)
 
@@ -148,7 +150,8 @@ def build_character(scene_desc, name: str = "facecast", collection=None):
     body[TAG] = "body"
     collection.objects.link(body)
     if getattr(scene_desc, "colours", None) is not None:
-        paint(body, scene_desc.colours, f"{name}_skin")
+        paint(body, scene_desc.colours, f"{name}_skin",
+              getattr(scene_desc, "materials", {}).get("skin"))  # fmt: skip
     body.shape_key_add(name="Basis", from_mix=False)
     for s, shape in enumerate(scene_desc.shapes):
         kb = body.shape_key_add(name=shape, from_mix=False)
@@ -177,7 +180,8 @@ def build_character(scene_desc, name: str = "facecast", collection=None):
         eye = bpy.data.objects.new(f"{name}_eye_{side}", eme)
         eye[TAG] = f"eye_{side}"
         if side in getattr(scene_desc, "eye_colours", {}):
-            paint(eye, scene_desc.eye_colours[side], f"{name}_eye_{side}", roughness=0.1)
+            paint(eye, scene_desc.eye_colours[side], f"{name}_eye_{side}",
+                  getattr(scene_desc, "materials", {}).get("eye"))  # fmt: skip
         collection.objects.link(eye)
         bone = f"Eye_{side}"
         if bone in arm.data.bones:

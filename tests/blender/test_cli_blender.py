@@ -122,7 +122,10 @@ def test_the_scene_has_painted_skin_brows_and_eyes(blender, short_take, tmp_path
         "    m = o.data.materials[0]\n"
         "    link = any(l.from_node.type == 'VERTEX_COLOR' and l.to_socket.name == 'Base Color'"
         " for l in m.node_tree.links)\n"
-        "    out[tag] = {'name': a.name, 'colours': c, 'linked': link}\n"
+        "    bsdf = next(n for n in m.node_tree.nodes if n.type == 'BSDF_PRINCIPLED')\n"
+        "    surface = {s.name: s.default_value for s in bsdf.inputs"
+        " if s.name in ('Roughness', 'Coat Weight', 'Coat Roughness', 'IOR')}\n"
+        "    out[tag] = {'name': a.name, 'colours': c, 'linked': link, 'surface': surface}\n"
         "out['color_type'] = bpy.context.scene.display.shading.color_type\n"
         "print(json.dumps(out))"
     )
@@ -133,6 +136,12 @@ def test_the_scene_has_painted_skin_brows_and_eyes(blender, short_take, tmp_path
                          ("eye_R", want.eye_colours["R"])]:  # fmt: skip
         got = info[tag]
         assert got["name"] == "facecast_colour" and got["linked"], tag
+        # MPFB2's surface settings (the CC0 enhanced skin and procedural eye), read here
+        from facecast.character.look import mpfb_materials
+
+        want_surface = mpfb_materials()["skin" if tag == "body" else "eye"]
+        for socket, value in want_surface.items():
+            assert got["surface"][socket] == pytest.approx(value, abs=1e-6), (tag, socket)
         np.testing.assert_allclose(np.reshape(got["colours"], (-1, 4)), colours, atol=1e-6)
 
 

@@ -89,13 +89,17 @@ def test_lips_and_the_inside_of_the_mouth_come_from_mpfb2s_region_textures(model
 
     sys.path.insert(0, str(ROOT / "tools"))
     try:
-        from build_regions import build
+        from build_look_data import build, materials
     finally:
         sys.path.pop(0)
     fresh = build()
     shipped = mpfb_regions()
     for name in ("inside_mouth", "lips"):
         assert shipped[name].tolist() == fresh[name], name
+    from facecast.character.look import mpfb_materials
+
+    assert mpfb_materials() == {k: v for k, v in materials().items() if k != "source"}
+    assert mpfb_materials()["skin"]["Roughness"] == 0.45  # MPFB2's enhanced skin
     a = model.assets
     lips, mouth = a.vertices[shipped["lips"]], a.vertices[shipped["inside_mouth"]]
     assert len(lips) > 200 and len(mouth) > 300

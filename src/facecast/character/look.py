@@ -20,7 +20,15 @@ from importlib import resources
 
 import numpy as np
 
-__all__ = ["EYE_COLOURS", "SKIN", "eye_radius", "eyeball", "skin_colours"]
+__all__ = [
+    "EYE_COLOURS",
+    "SKIN",
+    "eye_radius",
+    "eyeball",
+    "mpfb_materials",
+    "mpfb_regions",
+    "skin_colours",
+]
 
 #: Linear RGB (Blender's scene-linear) of the painted regions.
 SKIN = (0.62, 0.40, 0.30)
@@ -110,11 +118,21 @@ def _moved(assets, names, body_index: np.ndarray) -> np.ndarray:
 @cache
 def mpfb_regions() -> dict[str, np.ndarray]:
     """hm08 vertex numbers of MPFB2's region textures (``data/regions.json``, written by
-    ``tools/build_regions.py`` from the CC0 textures): ``inside_mouth`` and ``lips``."""
+    ``tools/build_look_data.py`` from the CC0 textures): ``inside_mouth`` and ``lips``."""
     raw = json.loads(
         resources.files("facecast.character").joinpath("data/regions.json").read_text()
     )
     return {k: np.asarray(v, np.int64) for k, v in raw.items() if k != "source"}
+
+
+@cache
+def mpfb_materials() -> dict[str, dict[str, float]]:
+    """MPFB2's skin and eye surface settings as Principled BSDF inputs (``data/materials.json``,
+    written by ``tools/build_look_data.py`` from the CC0 settings): ``skin`` and ``eye``."""
+    raw = json.loads(
+        resources.files("facecast.character").joinpath("data/materials.json").read_text()
+    )
+    return {k: dict(v) for k, v in raw.items() if k != "source"}
 
 
 def skin_colours(assets, body_index: np.ndarray | None = None) -> np.ndarray:

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from facecast.character.look import eye_radius, eyeball, skin_colours
+from facecast.character.look import eye_radius, eyeball, mpfb_materials, skin_colours
 from facecast.character.model import FaceModel
 from facecast.rig.model import ControlRig
 
@@ -123,6 +123,7 @@ class CharacterScene:
     colours : (B, 4) float32 — linear RGBA per body vertex (skin, eyebrows, lips;
         :mod:`facecast.character.look`)
     eye_colours : {"L"|"R": (E, 4) float32} — sclera, iris and pupil per eye vertex
+    materials : {"skin"|"eye": {Principled BSDF input: value}} — MPFB2's surface settings
     bones : tuple of BoneSpec
     drivers : tuple of ShapeDriver
     targets : {rig channel: ChannelTarget}
@@ -143,6 +144,7 @@ class CharacterScene:
     credits: str = ""
     colours: np.ndarray | None = None
     eye_colours: dict[str, np.ndarray] = field(default_factory=dict)
+    materials: dict[str, dict[str, float]] = field(default_factory=dict)
 
     def shape_weights(self, values: np.ndarray) -> np.ndarray:
         """(F, C) rig values → (F, S) shape-key values, as the drivers compute them."""
@@ -345,4 +347,5 @@ def character_scene(
         credits=str(a.info.get("credits", "")),
         colours=skin_colours(a, body),
         eye_colours=eye_colours,
+        materials=mpfb_materials(),
     )

@@ -9,6 +9,7 @@ from rich.console import Console
 from rich.table import Table
 
 from facecast.demo.run import run_demo
+from facecast.retarget.mapping import DEFAULT_MAPPING
 
 
 def register(app: typer.Typer) -> None:
@@ -25,7 +26,9 @@ def demo(
     the paper's evaluation method."""
     report = run_demo(out)
     con = Console()
-    table = Table(title="six-emotion performance on the mhx-panel face board (paper mapping)")
+    table = Table(
+        title=f"six-emotion performance on the mhx-panel face board ({DEFAULT_MAPPING} mapping)"
+    )
     table.add_column("emotion")
     table.add_column("apex (s)", justify="right")
     table.add_column("most active controls at the apex")
@@ -123,7 +126,7 @@ def _judge(con: Console, take: Path, rig_video: Path, direct_video: Path) -> Non
         con.print(f"\n[yellow]judge skipped[/yellow]: {e}")
         return
     con.print("\n[bold]the judge[/bold]: the renders re-tracked by MediaPipe's Face Landmarker")
-    print_retrack(con, rig, "rig-driven render (paper mapping)")
+    print_retrack(con, rig, f"rig-driven render ({DEFAULT_MAPPING} mapping)")
     print_retrack(con, direct, "direct render (no mapping, no rig)")
 
     def ratio(a, b):
@@ -139,12 +142,13 @@ def _judge(con: Console, take: Path, rig_video: Path, direct_video: Path) -> Non
 
 
 def _mapping_errors(con: Console) -> None:
-    """The paper mapping's measured error next to the solved one (needs the CC0 assets)."""
+    """The paper mapping's measured error next to its re-fit and the solved one (needs the CC0
+    assets)."""
     from facecast.character.assets import AssetsMissing
     from facecast.retarget.error import mapping_error
 
     try:
-        reports = [mapping_error(m) for m in ("paper", "auto")]
+        reports = [mapping_error(m) for m in ("paper", "paper-fit", "auto")]
     except AssetsMissing as e:
         con.print(f"[yellow]mapping error skipped:[/yellow] {e}")
         return

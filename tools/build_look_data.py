@@ -1,12 +1,20 @@
-"""Write ``src/facecast/character/data/regions.json``: the hm08 vertices of MPFB2's region
-textures that the look paints (the inside of the mouth, the lips).
+"""Write the look's data from MPFB2's CC0 files in the ``anny`` wheel:
+``src/facecast/character/data/regions.json``, the hm08 vertices of the region textures that the
+look paints (the inside of the mouth, the lips), and ``materials.json``, the surface settings of
+MPFB2's skin and eye materials that facecast's Principled BSDF materials take.
 
 The region textures (``anny/data/mpfb2/textures/mpfb_<region>.jpg``, CC0, 2048×2048, white on
 black in UV space) are sampled at each vertex's UV coordinate from ``3dobjs/base.obj``; a vertex
 whose sample is above one half belongs to the region. The result is a short list of vertex
 numbers, stored in the package so that neither the core nor Blender needs an image decoder.
 
-Usage: ``python tools/build_regions.py`` (needs the MakeHuman data, ``pip install --no-deps
+``materials.json``: from ``settings/enhanced_settings.default.json`` (the enhanced skin's
+``body`` region: Roughness, Clearcoat, Clearcoat Roughness) and
+``settings/eye_settings.default.json`` (the procedural eye's Clearcoat, Clearcoat Roughness and
+outer-layer IOR), renamed to the Principled BSDF's inputs (``Roughness``, ``Coat Weight``,
+``Coat Roughness``, ``IOR``).
+
+Usage: ``python tools/build_look_data.py`` (needs the MakeHuman data, ``pip install --no-deps
 anny==0.6.2``, and OpenCV or Pillow to read the JPEGs).
 """
 
@@ -64,7 +72,7 @@ def build() -> dict:
     out = {
         "source": "anny 0.6.2, data/mpfb2 (CC0): textures/<region>.jpg sampled at each vertex's "
         "UV of 3dobjs/base.obj; a vertex whose sample is > 0.5 is in the region "
-        "(tools/build_regions.py)",
+        "(tools/build_look_data.py)",
     }
     for name, file in REGIONS.items():
         img = read_grey(root / "textures" / file)
@@ -78,12 +86,31 @@ def build() -> dict:
     return out
 
 
+def materials() -> dict:
+    """MPFB2's skin and eye surface settings as Principled BSDF inputs."""
+    settings = find_assets().base_obj.parents[1] / "settings"
+    skin = json.loads((settings / "enhanced_settings.default.json").read_text("utf-8"))["body"]
+    eye = json.loads((settings / "eye_settings.default.json").read_text("utf-8"))
+    r = lambda v: round(float(v), 4)  # noqa: E731
+    return {
+        "source": "anny 0.6.2, data/mpfb2/settings (CC0): enhanced_settings.default.json (body) "
+        "and eye_settings.default.json, as Principled BSDF inputs (tools/build_look_data.py)",
+        "skin": {"Roughness": r(skin["Roughness"]), "Coat Weight": r(skin["Clearcoat"]),
+                 "Coat Roughness": r(skin["Clearcoat Roughness"])},
+        "eye": {"Roughness": r(eye["InnerLayerRoughness"]), "Coat Weight": r(eye["Clearcoat"]),
+                "Coat Roughness": r(eye["Clearcoat Roughness"]), "IOR": r(eye["OuterLayerIOR"])},
+    }  # fmt: skip
+
+
 def main() -> None:
     data = build()
     OUT.mkdir(exist_ok=True)
     path = OUT / "regions.json"
     path.write_text(json.dumps(data, separators=(",", ":")) + "\n")
     print(f"wrote {path} ({', '.join(f'{k} {len(v)}' for k, v in data.items() if k != 'source')})")
+    path = OUT / "materials.json"
+    path.write_text(json.dumps(materials(), indent=1) + "\n")
+    print(f"wrote {path}")
 
 
 if __name__ == "__main__":
