@@ -6,11 +6,14 @@ and 640×480 (the tracker created and the video opened inside the timing; the on
 before it), against the tracker alone on the same frames already decoded (the baseline, same
 run), and OpenCV's decoding alone. Target (issue 11): ≥ 60 frames/s at 640×480 on one core.
 
-Reading: the demo performance (the six EMFACS emotions, 409 frames at 30 fps) baked with the
-``paper`` and ``auto`` mappings and rendered through the face board, and rendered ``--direct``
-(the tracker's weights on the shapes, no mapping or rig), all with Workbench at 320×240 through
-the bpy 4.5 wheel, then re-tracked: faces detected, mean r over the moving channels, emotions
-recognised of 6 and the virtual respondent's J against the ideal table.
+Reading: two takes — the demo performance (the six EMFACS emotions, 409 frames at 30 fps) and a
+held-out one nothing was tuned on (``facecast.demo.performance.held_out``: another order, 80 %
+intensity, other timing, tracker noise, a gaze three times as wide) — each baked with the
+``paper``, ``paper-fit`` and ``auto`` mappings and rendered through the face board, and rendered
+``--direct`` (the tracker's weights on the shapes, no mapping or rig), all with Workbench at
+320×240 through the bpy 4.5 wheel, then re-tracked: faces detected, mean r over the moving
+channels, the gaze's r (the eyeLook channels), emotions recognised of 6, the virtual
+respondent's J against the ideal table, and what the rig costs (mean r rig / direct).
 
 Usage: ``python benchmarks/retrack.py [--write-readme]``.
 """
@@ -73,48 +76,63 @@ def speed(video: Path) -> dict:
     return {"frames": len(batch), "full": full, "tracker": alone, "decode": decode}
 
 
+MAPPINGS = ("paper", "paper-fit", "auto")
+NAMES = {"paper": "`paper`", "paper-fit": "`paper-fit`", "auto": "`auto`", "direct": "`--direct`"}
+
+
+def judge_take(tmp: Path, name: str, batch, segments) -> tuple[dict, dict]:
+    """Bake ``batch`` with every mapping, render each and the direct render at 320×240, and
+    re-track them; returns ({kind: report}, {kind: (take, video)})."""
+    from facecast.anim.ops import bake_take
+    from facecast.evaluation.retrack import retrack
+    from facecast.takes import Take
+
+    labels = [[s.start, s.end, s.emotion] for s in segments]
+    raw = tmp / f"{name}.fctake"
+    Take.from_frames(batch, meta={"labels": labels}).save(raw)
+    videos = {}
+    for mapping in MAPPINGS:
+        take = tmp / f"{name}_{mapping}.fctake"
+        bake_take(raw, 30.0, mapping, output=take)
+        videos[mapping] = (take, tmp / f"{name}_{mapping}.mp4")
+    videos["direct"] = (videos["paper"][0], tmp / f"{name}_direct.mp4")
+    for kind, (take, video) in videos.items():
+        secs = render(take, video, "320x240", direct=kind == "direct")
+        print(f"{name}: rendered {kind} at 320x240 in {secs:.0f} s", flush=True)
+    reports = {}
+    for kind, (take, video) in videos.items():
+        r = reports[kind] = retrack(video, take)
+        print(f"{name} {kind}: detected {r.detected:.2f}, mean r {r.mean_r:.3f}, gaze r "
+              f"{r.gaze_r:.3f}, recognised {r.recognised}/6 {r.emotions}, J {r.jaccard:.3f}",
+              flush=True)  # fmt: skip
+    return reports, videos
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--write-readme", action="store_true")
     args = ap.parse_args()
-    from facecast.anim.ops import bake_take
-    from facecast.demo.performance import six_emotions
-    from facecast.evaluation.retrack import retrack
-    from facecast.takes import Take
+    from facecast.demo.performance import held_out, six_emotions
 
     if not BLENDER.exists():
         raise SystemExit("needs the bpy 4.5 wheel (make blender-env)")
-    batch, segments = six_emotions()
-    labels = [[s.start, s.end, s.emotion] for s in segments]
-    rows, speeds = [], {}
+    speeds, results = {}, {}
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        raw = tmp / "demo.fctake"
-        Take.from_frames(batch, meta={"labels": labels}).save(raw)
-        videos = {}
-        for mapping in ("paper", "auto"):
-            take = tmp / f"demo_{mapping}.fctake"
-            bake_take(raw, 30.0, mapping, output=take)
-            videos[mapping] = (take, tmp / f"{mapping}.mp4")
-            secs = render(take, videos[mapping][1], "320x240")
-            print(f"rendered {mapping} at 320x240 in {secs:.0f} s", flush=True)
-        videos["direct"] = (videos["paper"][0], tmp / "direct.mp4")
-        secs = render(videos["paper"][0], videos["direct"][1], "320x240", direct=True)
-        print(f"rendered --direct at 320x240 in {secs:.0f} s", flush=True)
-        big = tmp / "paper640.mp4"
-        secs = render(videos["paper"][0], big, "640x480")
-        print(f"rendered paper at 640x480 in {secs:.0f} s", flush=True)
+        for name, make in (("demo", six_emotions), ("held-out", held_out)):
+            results[name], videos = judge_take(tmp, name, *make())
+            if name == "demo":
+                small = videos["paper"][1]
+                big = tmp / "paper640.mp4"
+                secs = render(videos["paper"][0], big, "640x480")
+                render_fps = 409 / secs
+                print(f"rendered paper at 640x480 in {secs:.0f} s", flush=True)
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})  # one core from here on
-        for label, video in (("320×240", videos["paper"][1]), ("640×480", big)):
+        for label, video in (("320×240", small), ("640×480", big)):
             speeds[label] = speed(video)
             s = speeds[label]
             print(f"{label}: {s['full']:.0f} frames/s (tracker alone {s['tracker']:.0f}, "
                   f"decode alone {s['decode']:.0f})", flush=True)  # fmt: skip
-        for kind, (take, video) in videos.items():
-            r = retrack(video, take)
-            rows.append((kind, r))
-            print(f"{kind}: detected {r.detected:.2f}, mean r {r.mean_r:.3f}, recognised "
-                  f"{r.recognised}/6 {r.emotions}, J {r.jaccard:.3f}", flush=True)  # fmt: skip
     lines = [
         "| video (one core) | re-tracking incl. decoding and model loading | "
         "tracker alone (baseline) | ratio | decoding alone | target |",
@@ -128,28 +146,25 @@ def main() -> None:
         )
     lines += [
         "",
-        "| demo take, Workbench 320×240 | faces detected | mean r (channels) | emotions "
-        "recognised of 6 | virtual respondent J |",
-        "|---|---|---|---|---|",
+        "| take (Workbench 320×240) | driven by | faces detected | mean r (channels) | gaze r "
+        "(eyeLook) | emotions recognised of 6 | virtual respondent J | mean r rig / direct |",
+        "|---|---|---|---|---|---|---|---|",
     ]
-    names = {"paper": "mapping `paper`", "auto": "mapping `auto`", "direct": "`--direct`"}
-    for kind, r in rows:
-        missed = ", ".join(f"{k}→{v}" for k, v in r.emotions.items() if k != v) or "none missed"
-        lines.append(
-            f"| {names[kind]} | {r.detected:.2f} | {r.mean_r:.3f} ({len(r.channels)}) | "
-            f"{r.recognised} ({missed}) | {r.jaccard:.3f} |"
-        )
-    d = dict(rows)
-
-    def cost(kind: str) -> str:
-        r, j = d[kind].mean_r / d["direct"].mean_r, d[kind].jaccard / d["direct"].jaccard
-        return f"mean r {r:.2f}×, J {j:.2f}×"
-
-    lines += [
-        "",
-        f"Rig / direct (what the face board and the mapping cost): `paper` {cost('paper')}; "
-        f"`auto` {cost('auto')}.",
-    ]
+    for take, rows in results.items():
+        for kind, r in rows.items():
+            missed = ", ".join(f"{k}→{v}" for k, v in r.emotions.items() if k != v) or "none"
+            cost = "—" if kind == "direct" else f"{r.mean_r / rows['direct'].mean_r:.2f}×"
+            lines.append(
+                f"| {take} | {NAMES[kind]} | {r.detected:.2f} | {r.mean_r:.3f} "
+                f"({len(r.channels)}) | {r.gaze_r:.3f} | {r.recognised} (missed: {missed}) | "
+                f"{r.jaccard:.3f} | {cost} |"
+            )
+    for take, rows in results.items():
+        blind = sorted(c for c, v in rows["direct"].channels.items() if v["r"] < 0.3)
+        lines += ["", f"{take}: channels the tracker does not follow even on the direct render "
+                  f"(r < 0.3): {', '.join(blind) or 'none'}."]  # fmt: skip
+    lines += ["", f"Workbench at 640×480 through `facecast render`, start-up and encoding "
+              f"included: {render_fps:.1f} frames/s (target ≥ 2)."]  # fmt: skip
     print("\n".join(lines))
     print(json.dumps({k: v for k, v in speeds.items()}))
     if args.write_readme:

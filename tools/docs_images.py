@@ -1,7 +1,7 @@
 """Render the README's pictures headless through the bpy wheel (``make docs``).
 
-``docs/render-frame.png``: the character with its face board driven by the demo take (paper
-mapping), at the apex of happiness, Workbench, 640×480, through the bpy wheel.
+``docs/render-frame.png``: the character with its face board driven by the demo take (the
+default mapping), at the apex of happiness, Workbench, 640×480, through the bpy wheel.
 ``docs/emotions.png``: the six emotion apexes of the demo take, one row per way of driving the
 face (the ``paper``, ``paper-fit`` and ``auto`` mappings through the face board, and ``--direct``),
 Workbench at 240×180 each.
@@ -63,6 +63,7 @@ def main() -> None:
     from facecast.anim.ops import bake_take
     from facecast.blenderjob import run_job
     from facecast.demo.performance import six_emotions
+    from facecast.retarget import DEFAULT_MAPPING
     from facecast.takes import Take
 
     batch, segments = six_emotions()
@@ -72,7 +73,7 @@ def main() -> None:
         take = Path(tmp) / "demo.fctake"
         Take.from_frames(batch).save(take)
         Take.from_frames(batch).save(take.with_name("raw.fctake"))
-        bake_take(take, 30.0, "paper")
+        bake_take(take, 30.0, DEFAULT_MAPPING)
         out = ROOT / "docs" / "render-frame.png"
         run_job({"take": str(take), "still": str(out), "still_frame": frame, "size": [640, 480]})
         print(f"{out.relative_to(ROOT)} (frame {frame}, happiness apex)", file=sys.stderr)

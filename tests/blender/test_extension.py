@@ -37,3 +37,27 @@ def test_the_extension_zip_installs_and_brings_its_own_core(blender, tmp_path):
     assert out["shape_keys"] == 40 and out["assets"] == "packed"
     assert out["core_from"].startswith(str(tmp_path / "user"))  # the bundled wheel, not ours
     assert out["after_disable"] is False
+
+
+def test_one_default_mapping_in_the_core_the_cli_and_the_extension(blender):
+    """Issue 12: the extension's Mapping field, every CLI --mapping and the core's Retargeter
+    start from the same mapping."""
+    import inspect
+
+    from facecast.anim.ops import bake_take
+    from facecast.cli import authoring, mapping, retarget
+    from facecast.retarget import DEFAULT_MAPPING, Retargeter
+    from tests.blender.conftest import run_code
+
+    code = (
+        "import bpy, json, facecast_blender; facecast_blender.register()\n"
+        "mapping = bpy.context.scene.facecast.mapping; facecast_blender.unregister()\n"
+        "print(json.dumps({'mapping': mapping}))"
+    )
+    assert run_code(blender.python, code)["mapping"] == DEFAULT_MAPPING
+    assert Retargeter().mapping.id == DEFAULT_MAPPING == "paper-fit"
+    assert inspect.signature(bake_take).parameters["mapping"].default == DEFAULT_MAPPING
+    for fn in (retarget.retarget, authoring.bake, mapping.show, mapping.evaluate):
+        option = next(p.default for n, p in inspect.signature(fn).parameters.items()
+                      if n == "mapping")  # fmt: skip
+        assert getattr(option, "default", option) == DEFAULT_MAPPING, fn.__name__

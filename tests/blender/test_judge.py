@@ -13,6 +13,7 @@ import pytest
 from facecast.anim.ops import bake_take
 from facecast.channels import get_schema
 from facecast.demo.performance import six_emotions
+from facecast.retarget.mapping import DEFAULT_MAPPING
 from facecast.takes import Take
 from tests.blender.conftest import VERSIONS, require_assets, run_code
 
@@ -30,7 +31,7 @@ def labelled_take(tmp_path_factory):
     path = tmp_path_factory.mktemp("judge") / "six.fctake"
     labels = [[s.start, s.end, s.emotion] for s in segments]
     Take.from_frames(batch, meta={"labels": labels}).save(path)
-    bake_take(path, FPS, "paper")
+    bake_take(path, FPS, DEFAULT_MAPPING)
     return path
 
 
@@ -67,16 +68,18 @@ def _retrack(video, take, *extra):
 
 
 # Thresholds, measured on this take (122 frames at 15 fps, 320×240, Workbench, bpy 4.5, the
-# bundled model) on 2026-12-16 and written down with a margin:
-#   rig-driven: detected 1.00, mean r 0.61 over 28 channels, recognised 5 of 6 (fear read as
-#               happiness), J 0.71;
-#   direct:     detected 1.00, mean r 0.48, recognised 5 of 6 (fear read as sadness), J 0.64.
+# bundled model, the default mapping paper-fit, portrait camera and lights, painted mouth) on
+# 2026-12-16 and written down with a margin:
+#   rig-driven: detected 1.00, mean r 0.543 over 32 channels, gaze r 0.80, recognised 5 of 6
+#               (fear read as surprise), J 0.68;
+#   direct:     detected 1.00, mean r 0.532, gaze r 0.82, recognised 6 of 6, J 0.65.
+# Issue 12 asks for 6 of 6 and mean r ≥ 0.75 from the default mapping: not reached (README).
 # (The grey character before painted eyes, brows, lips, lashes and teeth: rig 0.51, 4 of 6,
 # J 0.59; direct 0.42, 3 of 6, J 0.55.)
 MEASURED = {
-    "rig": {"detected": 0.95, "mean_r": 0.53, "recognised": 4, "jaccard": 0.62,
+    "rig": {"detected": 1.0, "mean_r": 0.50, "recognised": 5, "jaccard": 0.64,
             "must": {"happiness", "anger", "disgust", "surprise", "sadness"}},
-    "direct": {"detected": 0.95, "mean_r": 0.42, "recognised": 4, "jaccard": 0.56,
+    "direct": {"detected": 1.0, "mean_r": 0.49, "recognised": 5, "jaccard": 0.6,
                "must": {"happiness", "anger", "disgust", "surprise", "sadness"}},
 }  # fmt: skip
 
@@ -94,7 +97,57 @@ def test_a_rendered_take_is_judged_end_to_end(renders, labelled_take, kind):
         assert d["emotions"][emotion] == emotion, (kind, d["emotions"])
     # the smile is the clearest signal: the tracker follows it closely on every render
     assert d["channels"]["mouthSmileLeft"]["r"] > 0.8
+    # the eyes look where the take looks (issue 12: eyeLook r ≥ 0.7)
+    assert d["gaze_r"] >= 0.7 and {"eyeLookInLeft", "eyeLookOutRight"} <= set(d["channels"])
     assert "not people's" in d["respondent"]
+
+
+def test_the_rig_costs_at_most_ten_percent(renders, labelled_take):
+    """Issue 12: mean r of the rig-driven render ≥ 0.9 × that of the direct render."""
+    rig, direct = (_retrack(renders[k], labelled_take) for k in ("rig", "direct"))
+    assert rig["mean_r"] >= 0.9 * direct["mean_r"]
+    assert rig["jaccard"] >= 0.9 * direct["jaccard"]
+
+
+@pytest.fixture(scope="module")
+def gaze_take(tmp_path_factory):
+    """A take in which only the eyes move (±12° pitch, ±18° yaw, 10 s), given as ARKit gives
+    it: eye angles and eyeLook weights; baked with the default mapping."""
+    from facecast.channels import gaze_weights
+    from facecast.frames import FrameBatch
+
+    require_assets()
+    t = np.arange(600) / 60.0
+    yaw, pitch = 18 * np.sin(2 * np.pi * t / 4.1), 12 * np.sin(2 * np.pi * t / 2.7)
+    eyes = np.stack([pitch, yaw, pitch, yaw], axis=1)
+    schema = get_schema("arkit52")
+    w = np.zeros((len(t), len(schema)))
+    for name, v in gaze_weights(eyes).items():
+        w[:, schema.index[name]] = v
+    path = tmp_path_factory.mktemp("gaze") / "gaze.fctake"
+    Take.from_frames(FrameBatch(time=t, weights=w, schema=schema, eyes=eyes)).save(path)
+    bake_take(path, FPS, DEFAULT_MAPPING)
+    return path
+
+
+@pytest.mark.parametrize("mode", ["rotation", "target"])
+def test_the_rendered_eyes_follow_the_takes_gaze(gaze_take, mode):
+    """Issue 12: in a take whose eyes move, the re-tracked eyeLook channels follow the input
+    with r ≥ 0.7 — every one of the eight, in both gaze modes (measured 0.80–0.97, mean 0.90,
+    with eye rotation)."""
+    python = VERSIONS["4.5"]
+    if not python.exists():
+        pytest.skip("the bpy 4.5 wheel is not installed (make blender-env)")
+    pytest.importorskip("mediapipe", reason="needs facecast[mediapipe] (make installs it)")
+    video = gaze_take.with_name(f"gaze_{mode}.mp4")
+    proc = _cli("render", str(gaze_take), "-o", str(video), "--size", "320x240", "--gaze", mode,
+                python=python)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    d = _retrack(video, gaze_take)
+    looks = {k: v for k, v in d["channels"].items() if k.startswith("eyeLook")}
+    assert len(looks) == 8 and d["detected"] == 1.0
+    assert min(v["r"] for v in looks.values()) >= 0.7, looks
+    assert d["gaze_r"] >= 0.8
 
 
 def test_the_judge_refuses_the_wrong_take_and_says_what_is_short(renders, labelled_take):

@@ -46,7 +46,7 @@ def test_retarget_generic_csv(tmp_path):
     src = tmp_path / "in.csv"
     src.write_text("time,tracked,EyeBlink_L,JawLeft\n0.0,1,1.0,0\n0.04,0,0.2,1\n0.08,1,0,1\n")
     out = tmp_path / "rig.csv"
-    r = run("retarget", src, "-o", out)
+    r = run("retarget", src, "-o", out, "--mapping", "paper")  # the paper's arithmetic
     assert r.returncode == 0, r.stderr
     rows = list(csv.reader(out.open()))
     rig = load_rig("mhx-panel")

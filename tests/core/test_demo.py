@@ -4,7 +4,11 @@ import numpy as np
 import pytest
 
 from facecast.demo.performance import EMOTIONS, prototypes, six_emotions
-from facecast.retarget import retarget
+from facecast.retarget import retarget as _retarget
+
+
+def retarget(batch):
+    return _retarget(batch, "paper")  # the paper's mapping on the demo
 
 
 def test_prototypes_use_arkit_names_and_the_paper_order():

@@ -7,7 +7,14 @@ import pytest
 
 from facecast.channels import conversion_matrix, get_schema
 from facecast.frames import FrameBatch
-from facecast.retarget import Retargeter, load_mapping, parse_mapping, retarget
+from facecast.retarget import Retargeter, load_mapping, parse_mapping
+from facecast.retarget import retarget as _retarget
+
+
+def retarget(batch, mapping="paper"):
+    """The paper's arithmetic: the ``paper`` preset unless another mapping is given."""
+    return _retarget(batch, mapping)
+
 
 FS = get_schema("faceshift51")
 

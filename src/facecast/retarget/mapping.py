@@ -24,7 +24,7 @@ __all__ = ["DEFAULT_MAPPING", "DEFAULT_STEPS", "Entry", "Mapping", "load_mapping
 
 #: The mapping used wherever none is named (the core, every CLI command, the extension), chosen
 #: by the judge's measured figures (README, "The judge").
-DEFAULT_MAPPING = "paper"
+DEFAULT_MAPPING = "paper-fit"
 
 FORMAT = "facecast.mapping"
 VERSION = 1
