@@ -18,13 +18,14 @@ __all__ = ["blender_python", "run_job"]
 
 
 def blender_python() -> Path:
-    """The Python with bpy: ``$FACECAST_BLENDER_PYTHON``, else a ``.venv-blender`` in the current
-    folder or next to this package's source checkout."""
+    """The Python with bpy: ``$FACECAST_BLENDER_PYTHON``, else the ``.venv-blender`` of the
+    checkout this package was installed from. Never one found in the current folder: a folder
+    the user merely works in could plant a script there (issue 13)."""
     env = os.environ.get("FACECAST_BLENDER_PYTHON")
     if env:
         return Path(env)
     here = Path(__file__).resolve()
-    for base in (Path.cwd(), *here.parents):
+    for base in here.parents:
         cand = base / ".venv-blender" / "bin" / "python"
         if cand.exists():
             return cand
