@@ -176,3 +176,27 @@ def test_record_with_nothing_arriving(tmp_path):
     )
     assert r.returncode == 1 and "no frames received from livelinkface" in r.stderr
     assert not list(tmp_path.iterdir())
+
+
+def test_record_never_replaces_a_take_without_force(tmp_path, frames_csv):
+    """Issue 13 item 9: a take is unrepeatable; ``record -o`` onto an existing file is refused
+    (before any socket opens) unless ``--force``, which then records over it."""
+    path, batch = frames_csv
+    take = tmp_path / "take.fctake"
+    take.write_bytes(b"an earlier take")
+    port = free_port()
+    r = run("record", "--source", "livelinkface", "--port", port, "--frames", 5, "-o", take)
+    assert r.returncode == 1 and "--force" in r.stderr and str(take) in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and take.read_bytes() == b"an earlier take"
+    rec = subprocess.Popen(
+        cli("record", "--source", "livelinkface", "--port", port, "--frames", len(batch),
+            "--duration", 30, "-o", take, "--force"),
+        stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    time.sleep(1.2)
+    r = run("send", path, "--protocol", "livelinkface", "--port", port, "--rate", "real",
+            "--speed", 4)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    _, err = rec.communicate(timeout=40)
+    assert rec.returncode == 0, err
+    assert take.read_bytes()[:2] == b"PK"  # a real take (a zip) replaced the old bytes

@@ -126,9 +126,13 @@ def record_cmd(
     model: Path = typer.Option(
         None, help="mediapipe only: another face_landmarker.task (default: the installed one)."
     ),
+    force: bool = typer.Option(False, "--force", help="Replace an existing take file."),
 ) -> None:
     """Record every received frame into a take (journaled: a crash loses at most ~0.5 s)."""
     from facecast.sources.record import record
+
+    if output.exists() and not force:  # a take is unrepeatable: never replaced by accident
+        raise FacecastError("the take exists; give --force to replace it", file=str(output))
 
     if source == "mediapipe":
         _record_video(_video_source(video, camera), model, output, frames, duration, performer)
