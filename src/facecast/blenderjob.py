@@ -68,8 +68,11 @@ def run_job(job: dict, timeout: float = 3600, progress=None) -> dict:
                 continue
             out.append(line)
         proc.wait()
-    finally:
+    finally:  # interrupted (Ctrl-C) or a failing callback: no Blender is left running
         timer.cancel()
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
         reader.join(timeout=5)
     if time.monotonic() > deadline and proc.returncode != 0:
         raise FacecastError(f"Blender did not finish within {timeout:g} s", file=str(python))

@@ -10,7 +10,7 @@ from tests.conftest import ROOT
 def test_a_python_planted_in_the_working_folder_is_never_run(tmp_path, monkeypatch):
     planted = tmp_path / ".venv-blender" / "bin" / "python"
     planted.parent.mkdir(parents=True)
-    planted.write_text("#!/bin/sh\necho planted > \"$HOME/pwned\"\n")
+    planted.write_text('#!/bin/sh\necho planted > "$HOME/pwned"\n')
     planted.chmod(planted.stat().st_mode | stat.S_IXUSR)
     monkeypatch.chdir(tmp_path)
     monkeypatch.delenv("FACECAST_BLENDER_PYTHON", raising=False)
