@@ -46,10 +46,10 @@ def _tagged(tag: str):
 #: energy in W, location relative to the face centre, size in m).
 PORTRAIT_HEIGHT = 0.27
 PORTRAIT_DISTANCE = 1.2
-LIGHTS = (
-    ("facecast_key", 60.0, (-0.55, -0.75, 0.45), 0.45),
-    ("facecast_fill", 20.0, (0.7, -0.6, 0.05), 0.8),
-    ("facecast_rim", 35.0, (0.35, 0.55, 0.35), 0.3),
+LIGHTS = (  # with the grey world's light, the skin renders at its painted tone (Cycles, EEVEE)
+    ("facecast_key", 9.0, (-0.55, -0.75, 0.45), 0.45),
+    ("facecast_fill", 3.0, (0.7, -0.6, 0.05), 0.8),
+    ("facecast_rim", 5.0, (0.35, 0.55, 0.35), 0.3),
 )
 
 
