@@ -112,7 +112,7 @@ def load_take(arm_ob, curves: dict, targets: dict, take_name: str = "take"):
     return capture, edit
 
 
-def gaze_curves(curves: dict, targets: dict) -> tuple[dict, dict]:
+def gaze_curves(curves: dict) -> tuple[dict, dict]:
     """Curves and targets for the ``Gaze`` bone's location (the gaze-target mode) from the eye
     channels of ``curves``: one linear key per frame where the eyes look (see
     ``facecast.character.scene.gaze_target``); empty when the take has no eye curves."""
@@ -126,10 +126,7 @@ def gaze_curves(curves: dict, targets: dict) -> tuple[dict, dict]:
     lo = min(curves[c].x[0] for c in have)
     hi = max(curves[c].x[-1] for c in have)
     x = np.arange(np.floor(lo), np.ceil(hi) + 1, dtype=np.float64)
-    eyes = np.stack(
-        [curves[c].evaluate(x) if c in curves and len(curves[c]) else np.zeros(len(x))
-         for c in names], axis=1,
-    )  # fmt: skip
+    eyes = np.stack([curves[c].evaluate(x) if c in have else np.zeros(len(x)) for c in names], 1)
     loc = gaze_target(eyes)
     out, tg = {}, {}
     for i, axis in enumerate("xyz"):
@@ -156,7 +153,7 @@ def put_take(scene, board, take, name: str, gaze: str = "rotation") -> None:
         from . import character
 
         character.add_gaze_target(board)
-        extra, extra_targets = gaze_curves(curves, targets)
+        extra, extra_targets = gaze_curves(curves)
         curves = {**curves, **extra}
         targets = {**targets, **extra_targets}
     load_take(board, curves, targets, name)

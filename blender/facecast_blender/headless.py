@@ -73,15 +73,16 @@ def run(job: dict) -> dict:
         folder = render.render_sequence(scene, job["frames_dir"], engine, size, _progress)
         out.update(frames_dir=str(folder), render_s=time.perf_counter() - t)
     with tempfile.TemporaryDirectory() as tmp:
-        if job.get("still"):  # one frame as PNG (the README's picture)
-            frame = int(job.get("still_frame", scene.frame_end // 2))
-            [png] = render.render_frames(scene, Path(tmp), engine, size, [frame])
-            shutil.copyfile(png, job["still"])
+        # frames as PNG: "still" (at "still_frame", default the middle) and "stills",
+        # [[frame, path], …] of one scene (the README's pictures)
+        stills = [[f, str(p)] for f, p in job.get("stills") or []]
+        if job.get("still"):
+            stills.append([job.get("still_frame", scene.frame_end // 2), job["still"]])
             out["still"] = job["still"]
-        if job.get("stills"):  # [[frame, path], …]: several frames of one scene (make docs)
-            for frame, dest in job["stills"]:
-                [png] = render.render_frames(scene, Path(tmp), engine, size, [int(frame)])
-                shutil.copyfile(png, dest)
+        for frame, dest in stills:
+            [png] = render.render_frames(scene, Path(tmp), engine, size, [int(frame)])
+            shutil.copyfile(png, dest)
+        if job.get("stills"):
             out["stills"] = [dest for _, dest in job["stills"]]
         if job.get("frames_only"):  # render speed: N frames, no video (benchmarks)
             n = int(job["frames_only"])

@@ -42,7 +42,7 @@ def _tagged(tag: str):
 
 
 #: Portrait framing: the visible height (m) around the face, from above the crown to below the
-#: chin, seen from this distance (m) in front of the eyes; and the three lights (name, kind,
+#: chin, seen from this distance (m) in front of the eyes; and the three area lights (name,
 #: energy in W, location relative to the face centre, size in m).
 PORTRAIT_HEIGHT = 0.27
 PORTRAIT_DISTANCE = 1.2
@@ -55,9 +55,9 @@ LIGHTS = (  # with the grey world's light, the skin renders at its painted tone 
 
 def _face_box(body) -> tuple[float, float, float]:
     """(x, y front, z centre) of the face: between the crown and the chin, at the eyes' depth."""
-    eyes = [o for o in bpy.data.objects if str(o.get(character.TAG, "")).startswith("eye_")]
     if body is None:
         return 0.0, -0.08, 1.55
+    eyes = [o for o in bpy.data.objects if str(o.get(character.TAG, "")).startswith("eye_")]
     co = np.empty(len(body.data.vertices) * 3, np.float32)
     body.data.vertices.foreach_get("co", co)
     co = co.reshape(-1, 3) + np.asarray(body.matrix_world.translation, np.float32)

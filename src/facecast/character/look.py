@@ -115,24 +115,23 @@ def _moved(assets, names, body_index: np.ndarray) -> np.ndarray:
     return out
 
 
+def _look_data(name: str) -> dict:
+    """``data/<name>.json`` of this package (written by ``tools/build_look_data.py`` from
+    MPFB2's CC0 files), without its ``source`` note."""
+    text = resources.files("facecast.character").joinpath(f"data/{name}.json").read_text()
+    return {k: v for k, v in json.loads(text).items() if k != "source"}
+
+
 @cache
 def mpfb_regions() -> dict[str, np.ndarray]:
-    """hm08 vertex numbers of MPFB2's region textures (``data/regions.json``, written by
-    ``tools/build_look_data.py`` from the CC0 textures): ``inside_mouth`` and ``lips``."""
-    raw = json.loads(
-        resources.files("facecast.character").joinpath("data/regions.json").read_text()
-    )
-    return {k: np.asarray(v, np.int64) for k, v in raw.items() if k != "source"}
+    """hm08 vertex numbers of MPFB2's region textures: ``inside_mouth`` and ``lips``."""
+    return {k: np.asarray(v, np.int64) for k, v in _look_data("regions").items()}
 
 
 @cache
 def mpfb_materials() -> dict[str, dict[str, float]]:
-    """MPFB2's skin and eye surface settings as Principled BSDF inputs (``data/materials.json``,
-    written by ``tools/build_look_data.py`` from the CC0 settings): ``skin`` and ``eye``."""
-    raw = json.loads(
-        resources.files("facecast.character").joinpath("data/materials.json").read_text()
-    )
-    return {k: dict(v) for k, v in raw.items() if k != "source"}
+    """MPFB2's skin and eye surface settings as Principled BSDF inputs: ``skin`` and ``eye``."""
+    return {k: dict(v) for k, v in _look_data("materials").items()}
 
 
 def skin_colours(assets, body_index: np.ndarray | None = None) -> np.ndarray:
