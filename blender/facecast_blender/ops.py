@@ -179,7 +179,10 @@ class FACECAST_OT_live_start(_CoreOperator, bpy.types.Operator):
 
         s = _settings(context)
         rig = _rig_id(s)
-        session = LiveSession(s.source, s.port, s.host, s.mapping, rig).start()
+        allow = s.allow.split(",") if s.allow.strip() else None
+        session = LiveSession(
+            s.source, s.port, s.host, s.mapping, rig, allow=allow, follow=s.follow or None
+        ).start()
         runtime.start(context.scene, session)
         s.status = f"live on {s.host}:{session.receiver.port}"
 

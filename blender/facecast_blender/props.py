@@ -74,6 +74,18 @@ class FacecastSettings(bpy.types.PropertyGroup):
     source: EnumProperty(name="Source", items=SOURCES, default="livelinkface")
     host: StringProperty(name="Host", default="127.0.0.1", description="Interface to listen on")
     port: IntProperty(name="Port", default=11111, min=0, max=65535)
+    allow: StringProperty(
+        name="Allow",
+        default="",
+        description="Senders to accept: comma-separated addresses, CIDR ranges or host names "
+        "(empty: any sender that reaches the interface)",
+    )
+    follow: StringProperty(
+        name="Follow",
+        default="",
+        description="With several senders: the subject name, face id or sender address to keep "
+        "(empty: the first seen)",
+    )
     preview: BoolProperty(name="Preview", default=True, description="Pose the board live")
     status: StringProperty(name="Status", default="stopped")
     rate: FloatProperty(name="Rate", default=0.0)

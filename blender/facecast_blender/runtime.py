@@ -43,6 +43,10 @@ def _tick():
         settings.status = f"error: {e}"
         return INTERVAL
     stats = pose.stats
+    if stats.get("failed"):  # the receiver stopped by itself: say why, keep what was recorded
+        settings.status = f"failed: {stats['failed']}"
+        stop()
+        return None
     settings.status = "recording" if s.recording else "live"
     settings.rate = float(stats.get("rate", 0.0) or 0.0)
     settings.errors = int(stats.get("decode_errors", 0) or 0) + int(stats.get("rejected", 0) or 0)

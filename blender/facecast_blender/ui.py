@@ -38,6 +38,8 @@ class FACECAST_PT_live(_Panel, bpy.types.Panel):
         row = col.row(align=True)
         row.prop(s, "host")
         row.prop(s, "port")
+        col.prop(s, "allow")
+        col.prop(s, "follow")
         row = col.row(align=True)
         row.operator("facecast.live_start", icon="PLAY")
         row.operator("facecast.live_stop", icon="PAUSE")

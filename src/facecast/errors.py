@@ -79,7 +79,15 @@ class DecodeError(FacecastError):
 
 
 class StreamOutOfStep(DecodeError):
-    """A byte stream (TCP) lost its framing; the connection must be dropped and reopened."""
+    """A byte stream (TCP) lost its framing; the connection must be dropped and reopened.
+
+    ``messages`` (from the reassembler) or ``frames`` (from a decoder) hold what was decoded
+    before the bad header, so a resync loses no whole message."""
+
+    def __init__(self, message: str, *, messages: list | None = None, **where) -> None:
+        super().__init__(message, **where)
+        self.messages = messages or []
+        self.frames: list = []
 
 
 class TakeError(FacecastError):

@@ -61,7 +61,10 @@ def test_record_what_send_streams(tmp_path, frames_csv, protocol, source, schema
     assert r.returncode == 0, r.stderr
     _, err = rec.communicate(timeout=40)
     assert rec.returncode == 0, err
-    assert f"{len(batch)} frames ({schema}), 0 decode errors, 0 drops, 0 rejected" in err
+    assert (
+        f"{len(batch)} frames ({schema}), 0 decode errors, 0 drops (+0 in the kernel), 0 rejected"
+        in err
+    )
     out = tmp_path / "raw.csv"
     r = run("export", take, "-o", out, "--raw")
     assert r.returncode == 0, r.stderr
@@ -144,7 +147,27 @@ def test_listen_shows_a_live_view(tmp_path):
             ["record", "--source", "kinect", "--duration", "1", "-o", "x.fctake"],
             "unknown source 'kinect'",
         ),
-        (["record", "--source", "vmc", "-o", "x.fctake"], "give --duration SECONDS or --frames N"),
+        (["record", "--source", "vmc", "--duration", "nan", "-o", "x.fctake"], "--duration must"),
+        (["record", "--source", "vmc", "--frames", "0", "-o", "x.fctake"], "--frames must"),
+        (["record", "--source", "vmc", "--port", "70000", "-o", "x.fctake"], "outside 0..65535"),
+        (["record", "--source", "vmc", "--allow", "", "-o", "x.fctake"], "empty entry"),
+        (
+            ["record", "--source", "vmc", "--allow", "no.such.host.invalid", "-o", "x.fctake"],
+            "is not an address, a CIDR range or a known host name",
+        ),
+        (
+            [
+                "record",
+                "--source",
+                "vmc",
+                "--listen-host",
+                "no.such.host.invalid",
+                "-o",
+                "x.fctake",
+            ],
+            "cannot listen on 'no.such.host.invalid'",
+        ),
+        (["listen", "--source", "vmc", "--duration", "inf"], "--duration must"),
         (
             ["record", "--source", "mediapipe", "--video", "v.mp4", "-o", "x.fctake"],
             "v.mp4: no such video",

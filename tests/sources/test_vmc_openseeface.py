@@ -53,7 +53,7 @@ def test_vmc_bad_and_unknown_messages():
     assert d.bad_messages == 1
     (f,) = d.frames(vmc.encode_apply())
     assert f.weights[ARKIT["jawOpen"]] == 0.0
-    with pytest.raises(DecodeError, match="not an OSC packet"):
+    with pytest.raises(DecodeError, match="OSC address"):
         d.frames(b"garbage!")
     with pytest.raises(DecodeError, match="non-finite"):
         d.frames(vmc.encode_blend("JawOpen", float("inf")))
@@ -87,9 +87,10 @@ def test_openseeface_round_trip_and_faces():
     feats = np.linspace(-1, 1, 14).astype(np.float32)
     a = osf.encode_record(100.25, 7, (0.9, 0.3), True, (0.1, 0.2, 0.3, 0.927), (1, 2, 3), feats)
     b = osf.encode_record(100.25, 8)
-    d = osf.OpenSeeFaceDecoder()
+    assert [f.info["face_id"] for f in osf.OpenSeeFaceDecoder().frames(a + b)] == [7, 8]
+    d = osf.OpenSeeFaceDecoder(face_id=7)
     frames = d.frames(a + b)
-    assert len(frames) == 1 and d.other_faces == 1 and d.face_id == 7
+    assert len(frames) == 1 and d.other_faces == 1
     f = frames[0]
     assert f.schema == "openseeface16" and f.source_time == 100.25
     assert f.weights[0] == pytest.approx(0.7) and f.weights[1] == pytest.approx(0.1)  # 1 − openness

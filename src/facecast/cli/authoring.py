@@ -5,8 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import typer
-from rich.console import Console
 
+from facecast.cli import plain
 from facecast.errors import FacecastError
 from facecast.retarget.mapping import DEFAULT_MAPPING
 
@@ -33,7 +33,7 @@ def bake(
     if filter not in (None, "one-euro"):
         raise FacecastError(f"unknown filter {filter!r} (filters: one-euro)")
     out = bake_take(take, fps, mapping, rig, OneEuro() if filter else None, output)
-    Console(stderr=True, soft_wrap=True).print(
+    plain(stderr=True).print(
         f"{len(out)} raw frames -> {out.curves.keys} keys on {len(out.curves.channels)} channels "
         f"at {fps:g} fps -> {output or take}"
     )
@@ -49,7 +49,7 @@ def simplify(
     from facecast.anim.ops import simplify_take
 
     r = simplify_take(take, max_error, align, output)
-    Console(stderr=True, soft_wrap=True).print(
+    plain(stderr=True).print(
         f"keys {r.keys_before} -> {r.keys_after} ({r.keys_after / max(r.keys_before, 1):.1%}), "
         f"measured max error {r.max_error:.6g} <= {max_error:g} -> {r.path}"
     )

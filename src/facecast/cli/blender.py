@@ -6,7 +6,6 @@ import re
 from pathlib import Path
 
 import typer
-from rich.console import Console
 from rich.progress import (
     BarColumn,
     MofNCompleteColumn,
@@ -16,6 +15,7 @@ from rich.progress import (
     TimeRemainingColumn,
 )
 
+from facecast.cli import plain
 from facecast.errors import FacecastError
 
 DIRECT_HELP = (
@@ -63,7 +63,7 @@ def blend(
     job = {"take": _take(take), "blend": str(output.resolve()), "assets": assets, "direct": direct,
            "gaze": _gaze(gaze)}  # fmt: skip
     r = run_job(job)
-    Console(stderr=True).print(f"{r['frames']} frames at {r['fps']} fps -> {r['blend']}")
+    plain(stderr=True).print(f"{r['frames']} frames at {r['fps']} fps -> {r['blend']}")
 
 
 def render(
@@ -108,7 +108,7 @@ def render(
         "direct": direct,
         "gaze": _gaze(gaze),
     }
-    con = Console(stderr=True)
+    con = plain(stderr=True)
     with Progress(
         TextColumn("rendering"), BarColumn(), MofNCompleteColumn(), TextColumn("frames"),
         TimeElapsedColumn(), TextColumn("left"), TimeRemainingColumn(), console=con,

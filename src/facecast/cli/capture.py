@@ -3,15 +3,19 @@
 from __future__ import annotations
 
 import math
+import signal
+import threading
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 import typer
-from rich.console import Console
 from rich.live import Live
+from rich.markup import escape
 from rich.table import Table
 
+from facecast.cli import plain
 from facecast.errors import FacecastError
 from facecast.sources.registry import SOURCES
 from facecast.sources.send import PROTOCOLS
@@ -35,11 +39,44 @@ def _source(name: str) -> str:
     return name
 
 
-def _receiver(source: str, port: int | None, host: str | None, listen_host: str, allow: str | None):
+FOLLOW_HELP = (
+    "With several senders on one port: the Live Link Face subject name, OpenSeeFace face id or "
+    "VMC sender address to keep (default: the first seen; the others are counted as ignored)."
+)
+ALLOW_HELP = "Comma-separated sender addresses, CIDR ranges (192.168.1.0/24) or host names."
+
+
+def _receiver(
+    source: str,
+    port: int | None,
+    host: str | None,
+    listen_host: str,
+    allow: str | None,
+    follow: str | None = None,
+):
     spec = SOURCES[_source(source)]
     where = (host or "127.0.0.1") if spec.transport == "tcp-client" else listen_host
-    allowed = None if allow is None else [a for a in allow.split(",") if a.strip()]
-    return Receiver(spec, port=port, host=where, allow=allowed)
+    allowed = None if allow is None else allow.split(",")
+    return Receiver(spec, port=port, host=where, allow=allowed, follow=follow)
+
+
+@contextmanager
+def _stop_on_signals():
+    """An event set by Ctrl-C or SIGTERM while the block runs (the handlers are restored after):
+    a recording ends cleanly and keeps what arrived."""
+    stop = threading.Event()
+    stop.signal = ""
+
+    def handler(signum, _frame):
+        stop.signal = signal.Signals(signum).name
+        stop.set()
+
+    old = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield stop
+    finally:
+        for sig, h in old.items():
+            signal.signal(sig, h)
 
 
 def _angles(q) -> tuple[float, float, float]:
@@ -54,16 +91,22 @@ def _view(rx: Receiver, extra: str = "") -> Table:
     from facecast.channels import get_schema
 
     s = rx.stats
-    t = Table(title=f"facecast: {rx.spec.name} on {rx.host}:{rx.port} {extra}".strip())
+    t = Table(title=escape(f"facecast: {rx.spec.name} on {rx.host}:{rx.port} {extra}".strip()))
     t.add_column("")
     t.add_column("")
     latest = rx.latest()
     t.add_row("rate", f"{s.rate:.0f} frames/s")
     t.add_row("frames / packets", f"{s.frames} / {s.packets}")
     t.add_row(
-        "decode errors", f"{s.decode_errors}" + (f"  ({s.last_error})" if s.last_error else "")
+        "decode errors",
+        f"{s.decode_errors}" + (f"  ({escape(s.last_error)})" if s.last_error else ""),
     )
-    t.add_row("drops / rejected", f"{s.drops} / {s.rejected}")
+    kernel = "" if s.kernel_drops is None else f" (+{s.kernel_drops} in the kernel)"
+    t.add_row("drops / rejected / ignored", f"{s.drops}{kernel} / {s.rejected} / {s.ignored}")
+    if s.following:
+        t.add_row("following", escape(s.following))
+    if s.time_fallbacks:
+        t.add_row("times from arrival", str(s.time_fallbacks))
     jit = s.jitter_ms
     t.add_row("jitter", "—" if math.isnan(jit) else f"{jit:.2f} ms")
     if latest is not None:
@@ -86,7 +129,8 @@ def listen(
         "127.0.0.1", help="Interface to listen on (0.0.0.0 for a phone on the LAN)."
     ),
     host: str = typer.Option(None, help="Tracker host for --source faceshift (TCP client)."),
-    allow: str = typer.Option(None, help="Comma-separated sender addresses to accept."),
+    allow: str = typer.Option(None, help=ALLOW_HELP),
+    follow: str = typer.Option(None, help=FOLLOW_HELP),
     duration: float = typer.Option(None, help="Stop after this many seconds (default: Ctrl-C)."),
     video: str = typer.Option(None, help="mediapipe only: video file."),
     camera: int = typer.Option(None, help="mediapipe only: camera index (0 = the first)."),
@@ -95,19 +139,24 @@ def listen(
     ),
 ) -> None:
     """Show a live view of a tracker: rate, tracking, head angles, active channels, errors."""
+    from facecast.sources.record import check_limits
+
+    check_limits(duration, None)
     if source == "mediapipe":
         _listen_video(_video_source(video, camera), model, duration)
         return
-    rx = _receiver(source, port, host, listen_host, allow)
-    con = Console()
+    rx = _receiver(source, port, host, listen_host, allow, follow)
+    con = plain()
     start = time.monotonic()
     with rx, Live(_view(rx), console=con, refresh_per_second=4, transient=False) as live:
         try:
-            while duration is None or time.monotonic() - start < duration:
+            while not rx.failed and (duration is None or time.monotonic() - start < duration):
                 time.sleep(0.25)
                 live.update(_view(rx))
         except KeyboardInterrupt:
             pass
+    if rx.failed:
+        raise FacecastError(f"the receiver failed: {rx.failed}")
     con.print(f"stopped: {rx.stats.frames} frames, {rx.stats.decode_errors} decode errors")
 
 
@@ -115,11 +164,12 @@ def record_cmd(
     source: str = typer.Option(..., "--source", "-s", help=SOURCE_HELP),
     output: Path = typer.Option(..., "-o", "--output", help="Take file to write (.fctake)."),
     port: int = typer.Option(None, "--port", "-p", help="Port (default: the source's own)."),
-    duration: float = typer.Option(None, help="Seconds to record."),
-    frames: int = typer.Option(None, help="Frames to record."),
+    duration: float = typer.Option(None, help="Seconds to record (default: until Ctrl-C)."),
+    frames: int = typer.Option(None, help="Frames to record (default: until Ctrl-C)."),
     listen_host: str = typer.Option("127.0.0.1", help="Interface to listen on."),
     host: str = typer.Option(None, help="Tracker host for --source faceshift (TCP client)."),
-    allow: str = typer.Option(None, help="Comma-separated sender addresses to accept."),
+    allow: str = typer.Option(None, help=ALLOW_HELP),
+    follow: str = typer.Option(None, help=FOLLOW_HELP),
     performer: str = typer.Option("", help="Performer name stored in the take."),
     video: str = typer.Option(None, help="mediapipe only: video file."),
     camera: int = typer.Option(None, help="mediapipe only: camera index (0 = the first)."),
@@ -128,33 +178,33 @@ def record_cmd(
     ),
     force: bool = typer.Option(False, "--force", help="Replace an existing take file."),
 ) -> None:
-    """Record every received frame into a take (journaled: a crash loses at most ~0.5 s)."""
-    from facecast.sources.record import record
+    """Record every received frame into a take until --duration, --frames, Ctrl-C or SIGTERM
+    (journaled: a crash loses at most ~0.5 s; Ctrl-C and SIGTERM write the take)."""
+    from facecast.sources.record import check_limits, record
 
+    check_limits(duration, frames)
     if output.exists() and not force:  # a take is unrepeatable: never replaced by accident
         raise FacecastError("the take exists; give --force to replace it", file=str(output))
 
     if source == "mediapipe":
         _record_video(_video_source(video, camera), model, output, frames, duration, performer)
         return
-    if duration is None and frames is None:
-        raise FacecastError("give --duration SECONDS or --frames N")
-    rx = _receiver(source, port, host, listen_host, allow)
-    err = Console(stderr=True, soft_wrap=True)
-    with rx:
-        err.print(f"recording {rx.spec.name} on {rx.host}:{rx.port} -> {output}")
-        try:
-            result = record(
-                rx, output, duration=duration, frames=frames, meta={"performer": performer}
-            )
-        except KeyboardInterrupt:
-            raise FacecastError(
-                "interrupted; the journal beside the take keeps what arrived"
-            ) from None
+    rx = _receiver(source, port, host, listen_host, allow, follow)
+    err = plain(stderr=True)
+    until = "" if duration or frames else " until Ctrl-C"
+    with rx, _stop_on_signals() as stop:
+        err.print(f"recording {rx.spec.name} on {rx.host}:{rx.port}{until} -> {output}")
+        result = record(
+            rx, output, duration=duration, frames=frames, stop=stop,
+            meta={"performer": performer},
+        )  # fmt: skip
     s = result.stats
+    kernel = "" if s["kernel_drops"] is None else f" (+{s['kernel_drops']} in the kernel)"
     err.print(
-        f"{result.frames} frames ({result.take.frames.schema.id}), {s['decode_errors']} decode "
-        f"errors, {s['drops']} drops, {s['rejected']} rejected -> {result.path}"
+        (f"stopped by {stop.signal}: " if stop.signal else "")
+        + f"{result.frames} frames ({result.take.frames.schema.id}), {s['decode_errors']} decode "
+        f"errors, {s['drops']} drops{kernel}, {s['rejected']} rejected, {s['ignored']} from "
+        f"other senders, {s['time_fallbacks']} times from arrival -> {result.path}"
     )
 
 
@@ -177,9 +227,7 @@ def send(
 
     batch = read_frames(input)
     result = send_frames(batch, protocol, port, host, rate, mode, speed=speed)
-    Console(stderr=True, soft_wrap=True).print(
-        f"sent {result.frames} frames as {protocol} in {result.seconds:.2f} s"
-    )
+    plain(stderr=True).print(f"sent {result.frames} frames as {protocol} in {result.seconds:.2f} s")
 
 
 def export(
@@ -213,7 +261,7 @@ def export(
         cols, table = sampled_table(t, fps)
         path = write_csv_table(output, cols, table, ["%d", "%.6f"] + ["%.9g"] * (len(cols) - 2))
         msg = f"{len(table)} frames x {len(cols) - 2} rig channels -> {path}"
-    Console(stderr=True, soft_wrap=True).print(msg)
+    plain(stderr=True).print(msg)
 
 
 def _video_source(video: str | None, camera: int | None) -> str | int:
@@ -237,7 +285,7 @@ def _record_video(video, model, output: Path, frames, duration, performer: str) 
         meta={"performer": performer},
     )  # fmt: skip
     s = result.stats
-    Console(stderr=True, soft_wrap=True).print(
+    plain(stderr=True).print(
         f"{result.frames} frames (mediapipe52), {s['tracked']} with a face -> {result.path}"
     )
 
@@ -247,7 +295,7 @@ def _listen_video(video, model, duration: float | None) -> None:
     from facecast.sources.mediapipe import video_frames
 
     names = get_schema("mediapipe52").channels
-    con = Console()
+    con = plain()
     start = time.monotonic()
     n = 0
     with Live(console=con, refresh_per_second=4) as live:

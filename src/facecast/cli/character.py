@@ -5,8 +5,9 @@ from __future__ import annotations
 import json
 
 import typer
-from rich.console import Console
 from rich.table import Table
+
+from facecast.cli import plain
 
 assets_app = typer.Typer(help="The CC0 MakeHuman character data.", no_args_is_help=True)
 
@@ -54,7 +55,7 @@ def info(
             k.replace("_", " "),
             ", ".join(f"{a}: {b}" for a, b in v.items()) if isinstance(v, dict) else str(v),
         )
-    Console().print(t)
+    plain().print(t)
 
 
 @assets_app.command("pack")
@@ -69,4 +70,4 @@ def pack(
     from facecast.character.assets import pack_assets
 
     path = pack_assets(output, assets)
-    Console(stderr=True).print(f"packed face data -> {path} ({path.stat().st_size:,} bytes)")
+    plain(stderr=True).print(f"packed face data -> {path} ({path.stat().st_size:,} bytes)")

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from facecast.demo.run import run_demo
@@ -15,6 +16,11 @@ from facecast.retarget.mapping import DEFAULT_MAPPING
 def register(app: typer.Typer) -> None:
     """Add the command to ``app``."""
     app.command("demo")(demo)
+
+
+def _q(text: object) -> str:
+    """A path or message quoted into a line with markup: printed as it is."""
+    return escape(str(text))
 
 
 def demo(
@@ -45,20 +51,20 @@ def demo(
         )
     con.print(table)
     s = report.stats
-    con.print(f"performance ({report.sent} frames, arkit52):       {report.performance}")
+    con.print(f"performance ({report.sent} frames, arkit52):       {_q(report.performance)}")
     con.print(
         f"streamed as Live Link Face over loopback, recorded: {report.frames} frames, "
-        f"{s['decode_errors']} errors, {s['drops']} drops -> {report.take}"
+        f"{s['decode_errors']} errors, {s['drops']} drops -> {_q(report.take)}"
     )
-    con.print(f"rig channels ({report.channels} columns):             {report.rig_csv}")
+    con.print(f"rig channels ({report.channels} columns):             {_q(report.rig_csv)}")
     a = report.authoring
     con.print(
         f"baked at 30 fps and simplified: {a['keys_before']} -> {a['keys_after']} keys, measured "
-        f"max error {a['max_error']:.4f} (bound 0.002) -> {a['simplified']}"
+        f"max error {a['max_error']:.4f} (bound 0.002) -> {_q(a['simplified'])}"
     )
-    con.print(f"stored in the Gesticon as clip {a['clip']}: {a['gesticon']}")
+    con.print(f"stored in the Gesticon as clip {a['clip']}: {_q(a['gesticon'])}")
     if a["glb"] is not None:
-        con.print(f"exported as glTF (face mesh, morph targets, animation): {a['glb']}")
+        con.print(f"exported as glTF (face mesh, morph targets, animation): {_q(a['glb'])}")
     _mapping_errors(con)
     from facecast.demo.study import run_study_demo
 
@@ -69,8 +75,8 @@ def demo(
     )
     for pair, mean, low, high in study.jaccard:
         con.print(f"  J({pair}) mean {mean:.3f}  [{low:.3f}, {high:.3f}]")
-    con.print(f"survey for LimeSurvey: {study.survey}")
-    con.print(f"report:                {study.report}")
+    con.print(f"survey for LimeSurvey: {_q(study.survey)}")
+    con.print(f"report:                {_q(study.report)}")
     _blender(con, Path(a["simplified"]), out)
 
 
@@ -90,12 +96,12 @@ def _blender(con: Console, take: Path, out: Path) -> None:
             }
         )
     except FacecastError as e:  # no bpy here (make blender-env): everything else still ran
-        con.print(f"\n[yellow]Blender step skipped[/yellow]: {e}")
+        con.print(f"\n[yellow]Blender step skipped[/yellow]: {_q(e)}")
         return
     con.print(
         f"\n[bold]Blender[/bold] (bpy wheel): scene with the character, its face board and the "
-        f"take -> {r['blend']}\nrendered with Workbench at 320×240, {r['frames']} frames in "
-        f"{r['render_s']:.0f} s -> {r['video']}"
+        f"take -> {_q(r['blend'])}\nrendered with Workbench at 320×240, {r['frames']} frames in "
+        f"{r['render_s']:.0f} s -> {_q(r['video'])}"
     )
     direct = run_job(
         {
@@ -108,7 +114,7 @@ def _blender(con: Console, take: Path, out: Path) -> None:
     )
     con.print(
         f"rendered --direct (the tracker's weights on the shapes, no mapping or rig) in "
-        f"{direct['render_s']:.0f} s -> {direct['video']}"
+        f"{direct['render_s']:.0f} s -> {_q(direct['video'])}"
     )
     _judge(con, take, Path(r["video"]), Path(direct["video"]))
 
@@ -123,7 +129,7 @@ def _judge(con: Console, take: Path, rig_video: Path, direct_video: Path) -> Non
         rig = retrack(rig_video, take)
         direct = retrack(direct_video, take)
     except FacecastError as e:  # no MediaPipe here: everything else still ran
-        con.print(f"\n[yellow]judge skipped[/yellow]: {e}")
+        con.print(f"\n[yellow]judge skipped[/yellow]: {_q(e)}")
         return
     con.print("\n[bold]the judge[/bold]: the renders re-tracked by MediaPipe's Face Landmarker")
     print_retrack(con, rig, f"rig-driven render ({DEFAULT_MAPPING} mapping)")
@@ -150,7 +156,7 @@ def _mapping_errors(con: Console) -> None:
     try:
         reports = [mapping_error(m) for m in ("paper", "paper-fit", "auto")]
     except AssetsMissing as e:
-        con.print(f"[yellow]mapping error skipped:[/yellow] {e}")
+        con.print(f"[yellow]mapping error skipped:[/yellow] {_q(e)}")
         return
     t = Table(title="mapping error on the MakeHuman face (73 standard poses, mm per vertex)")
     for c in ("mapping", "mean", "p95", "max", "emotions mean"):

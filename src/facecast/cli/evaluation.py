@@ -8,8 +8,10 @@ from pathlib import Path
 import numpy as np
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
+from facecast.cli import plain
 from facecast.errors import FacecastError
 from facecast.evaluation.design import load_design, paper_design
 from facecast.evaluation.io import read_responses
@@ -46,7 +48,7 @@ def design_cmd(
 ) -> None:
     """Write the paper's study design (54 videos: 6 reference, 24 live, 24 rendered) to edit."""
     path = paper_design(videos).save(_out(output))
-    Console(stderr=True, soft_wrap=True).print(f"wrote {path}")
+    plain(stderr=True).print(f"wrote {path}")
 
 
 @eval_app.command("survey")
@@ -57,7 +59,7 @@ def survey_cmd(
     """Generate the survey as LimeSurvey's tab-separated import file (one random page per video)."""
     d = load_design(design)
     path = write_survey(d, output)
-    Console(stderr=True, soft_wrap=True).print(
+    plain(stderr=True).print(
         f"wrote {path}: {len(d.stimuli)} video pages (random_group VIDEOS) + 3 introduction pages"
     )
 
@@ -74,7 +76,7 @@ def import_cmd(
     """Import responses into a study file (all or nothing: nothing is written on an error)."""
     study = read_responses(responses, design, allow_extra=allow_extra)
     path = study.save(_out(output))
-    Console(stderr=True, soft_wrap=True).print(
+    plain(stderr=True).print(
         f"{len(study.respondents)} respondents ({int(study.complete.sum())} complete), "
         f"{study.n_ratings} ratings -> {path}"
     )
@@ -94,7 +96,7 @@ def simulate_cmd(
         d, np.random.default_rng(seed), respondents=respondents, complete=min(complete, respondents)
     )
     path = write_limesurvey_export(study, _out(output))
-    Console(stderr=True, soft_wrap=True).print(f"wrote {path} (simulated, seed {seed})")
+    plain(stderr=True).print(f"wrote {path} (simulated, seed {seed})")
 
 
 @eval_app.command("tables")
@@ -107,7 +109,7 @@ def tables_cmd(
     study = read_responses(responses, design)
     tables = build_tables(study)
     d = study.design
-    con = Console()
+    con = plain()
     for emotion in d.emotion_names:
         for kind in [*d.types, IDEAL]:
             t = tables.table(kind, emotion, raw=raw and kind != IDEAL)
@@ -173,7 +175,7 @@ def report_cmd(
     data, paths = write_report(study, _out(output), options)
     if as_json:
         typer.echo(json.dumps(data, indent=1))
-    con = Console(stderr=True, soft_wrap=True)
+    con = plain(stderr=True)
     for row in data["jaccard"]:
         pair = " vs ".join(row["pair"])
         con.print(
@@ -213,7 +215,10 @@ def retrack_cmd(
 def print_retrack(con: Console, report, title: str | None = None) -> None:
     """The judge's summary: detection, channel agreement, recognition, the virtual respondent."""
     d = report.as_dict()
-    con.print(f"[bold]{title or 'retrack'}[/bold]: {d['video']} against {d['reference']}")
+    con.print(
+        f"[bold]{escape(title or 'retrack')}[/bold]: "
+        f"{escape(str(d['video']))} against {escape(str(d['reference']))}"
+    )
     mean_r = "—" if d["mean_r"] is None else f"{d['mean_r']:.3f}"
     con.print(
         f"  {d['frames']} frames at {d['fps']:g} fps, face detected in {d['detected']:.1%}; "
@@ -238,8 +243,8 @@ def print_retrack(con: Console, report, title: str | None = None) -> None:
             cos = seg.get("cosine", {}).get(seg["emotion"])
             j = d["jaccard_by_emotion"].get(seg["emotion"])
             t.add_row(
-                seg["emotion"],
-                seg["recognised"] or f"— ({seg.get('note', '')})",
+                escape(str(seg["emotion"])),
+                escape(str(seg["recognised"] or f"— ({seg.get('note', '')})")),
                 "—" if cos is None else f"{cos:.2f}",
                 "—" if j is None else f"{j:.3f}",
             )
@@ -250,4 +255,4 @@ def print_retrack(con: Console, report, title: str | None = None) -> None:
             f"ideal table {jac} [dim](a face tracker's reading, not people's)[/dim]"
         )
     for note in d["notes"]:
-        con.print(f"  [yellow]note[/yellow]: {note}")
+        con.print(f"  [yellow]note[/yellow]: {escape(str(note))}")

@@ -6,8 +6,9 @@ import json
 from pathlib import Path
 
 import typer
-from rich.console import Console
 from rich.table import Table
+
+from facecast.cli import plain
 
 gesticon_app = typer.Typer(
     help="The Gesticon: a library of classified animation clips.", no_args_is_help=True
@@ -44,7 +45,7 @@ def _print(clips, as_json: bool) -> None:
             c.performer or "",
             f"{c.duration:.2f} s",
         )
-    Console().print(t)
+    plain().print(t)
 
 
 @gesticon_app.command("add")

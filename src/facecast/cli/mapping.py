@@ -6,9 +6,9 @@ import json
 from pathlib import Path
 
 import typer
-from rich.console import Console
 from rich.table import Table
 
+from facecast.cli import plain
 from facecast.retarget.describe import describe_mapping
 from facecast.retarget.mapping import DEFAULT_MAPPING, load_mapping
 
@@ -32,13 +32,13 @@ def show(
     if as_json:
         typer.echo(json.dumps(info, indent=1))
         return
-    con = Console()
-    con.print(f"[bold]mapping[/bold] {info['id']}: {info['description']}")
+    con = plain()  # a mapping file's strings are shown as they are
+    con.print(f"mapping {info['id']}: {info['description']}")
     if info["provenance"]:
-        con.print(f"[dim]{info['provenance']}[/dim]")
+        con.print(info["provenance"], style="dim")
     con.print(
-        f"source schema [bold]{info['source_schema']}[/bold] ({len(info['sources'])} channels "
-        f"with entries) -> rig [bold]{info['rig']}[/bold]"
+        f"source schema {info['source_schema']} ({len(info['sources'])} channels "
+        f"with entries) -> rig {info['rig']}"
     )
     table = Table(title="entries per control (non-zero free-axis offsets at weight 1.0)")
     table.add_column("control")
@@ -60,7 +60,7 @@ def show(
         steps.add_row(s["step"], "yes" if s["enabled"] else "no", s["what"])
     con.print(steps)
     for i in info["ignored"]:
-        con.print(f"[yellow]ignored:[/yellow] {i['source']} -> {i['control']}: {i['why']}")
+        con.print(f"ignored: {i['source']} -> {i['control']}: {i['why']}", style="yellow")
 
 
 @mapping_app.command("evaluate")
@@ -82,10 +82,10 @@ def evaluate(
     if as_json:
         typer.echo(json.dumps(report.to_dict(), indent=1))
         return
-    con = Console()
+    con = plain()
     o = report.overall
     con.print(
-        f"mapping [bold]{report.mapping}[/bold] on rig {report.rig}, "
+        f"mapping {report.mapping} on rig {report.rig}, "
         f"{len(report.poses.names)} poses: "
         f"mean {o['mean_mm']:.3f} mm, p95 {o['p95_mm']:.3f} mm, max {o['max_mm']:.2f} mm"
     )
@@ -125,7 +125,7 @@ def solve(
     )
     m.save(output)
     o = mapping_error(m).overall
-    Console(stderr=True, soft_wrap=True).print(
+    plain(stderr=True).print(
         f"{len(m.entries)} entries -> {output}; standard poses: mean {o['mean_mm']:.3f} mm, "
         f"p95 {o['p95_mm']:.3f} mm, max {o['max_mm']:.2f} mm"
     )
@@ -146,7 +146,7 @@ def refit_cmd(
     m = refit(base, ridge=ridge)
     m.save(output)
     o = mapping_error(m).overall
-    Console(stderr=True, soft_wrap=True).print(
+    plain(stderr=True).print(
         f"{len(m.entries)} entries -> {output}; standard poses: mean {before['mean_mm']:.3f} -> "
         f"{o['mean_mm']:.3f} mm, p95 {before['p95_mm']:.3f} -> {o['p95_mm']:.3f} mm"
     )
@@ -167,6 +167,6 @@ def heatmap(
     from facecast.retarget.heatmap import write_heatmap
 
     path, stats = write_heatmap(output, mapping, pose, rig)
-    Console(stderr=True, soft_wrap=True).print(
+    plain(stderr=True).print(
         f"{pose}: mean {stats['mean_mm']:.3f} mm, max {stats['max_mm']:.2f} mm -> {path}"
     )

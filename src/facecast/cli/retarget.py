@@ -6,6 +6,7 @@ from pathlib import Path
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 
 from facecast.pipeline import retarget_file
 from facecast.retarget.mapping import DEFAULT_MAPPING
@@ -31,7 +32,8 @@ def retarget(
 ) -> None:
     """Retarget tracker frames onto the facial control rig (paper §4)."""
     result = retarget_file(input, output, mapping, rig)
+    out = escape(str(result.output))
     Console(stderr=True, soft_wrap=True).print(
         f"{result.frames} frames ({result.schema}, {result.untracked} untracked) -> "
-        f"{len(result.rig_frames.channels)} rig channels in [bold]{result.output}[/bold]"
+        f"{len(result.rig_frames.channels)} rig channels in [bold]{out}[/bold]"
     )

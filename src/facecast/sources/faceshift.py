@@ -348,7 +348,8 @@ class MessageStream:
     ------
     StreamOutOfStep
         When a header announces more than :data:`MAX_MESSAGE` bytes: the stream is out of step
-        and the connection should be dropped (the buffer is cleared).
+        and the connection should be dropped (the buffer is cleared). Its ``messages`` holds what
+        the chunk completed before the bad header, so no whole message is lost.
     """
 
     def __init__(self) -> None:
@@ -368,7 +369,9 @@ class MessageStream:
             _msg_id, _v, size = HEADER.unpack_from(buf, pos)
             if size > MAX_MESSAGE:
                 self._buf = bytearray()
-                raise StreamOutOfStep(f"message size {size} is over the cap: stream out of step")
+                raise StreamOutOfStep(
+                    f"message size {size} is over the cap: stream out of step", messages=out
+                )
             end = pos + HEADER.size + size
             if end > len(buf):
                 break

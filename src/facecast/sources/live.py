@@ -6,7 +6,9 @@ drains every received frame without blocking, appends all of them to the journal
 (so a take keeps every frame, and a crash loses at most the journal's flush interval), and returns
 the rig values of the *newest* frame for the preview. Neutral calibration stores the current
 weights and subtracts them (clipped at 0) from every later frame before retargeting; recorded
-frames stay raw, and the neutral is saved in the take's metadata.
+frames stay raw, and the neutral is saved in the take's metadata. Frames of another schema than
+the take's are counted in ``other_schema``; a receiver that failed is reported in every pose's
+``stats["failed"]`` (the front end shows it), and :meth:`LiveSession.stop` always stops it.
 """
 
 from __future__ import annotations
@@ -61,8 +63,9 @@ class LiveSession:
         mapping: str | os.PathLike = "auto",
         rig: str | os.PathLike | None = None,
         allow: list[str] | None = None,
+        follow: str | None = None,
     ) -> None:
-        self.receiver = Receiver(source, port=port, host=host, allow=allow)
+        self.receiver = Receiver(source, port=port, host=host, allow=allow, follow=follow)
         self.retargeter = Retargeter(mapping, rig)
         self.neutral: np.ndarray | None = None
         self.neutral_schema: str | None = None
@@ -71,6 +74,7 @@ class LiveSession:
         self._journal_schema: str | None = None
         self._take_path: Path | None = None
         self.recorded = 0
+        self.other_schema = 0
 
     # -- life cycle
 
@@ -80,12 +84,14 @@ class LiveSession:
 
     def stop(self) -> None:
         """Stop receiving; a recording in progress is finished (and saved) first."""
-        if self.recording:
-            try:
-                self.stop_recording()
-            except FacecastError:  # nothing arrived: there is no take to save
-                pass
-        self.receiver.stop()
+        try:
+            if self.recording:
+                try:
+                    self.stop_recording()
+                except FacecastError:  # nothing arrived: there is no take to save
+                    pass
+        finally:
+            self.receiver.stop()
 
     @property
     def recording(self) -> bool:
@@ -141,9 +147,8 @@ class LiveSession:
             values = self.retarget(items[-1][1])
             latency = (time.time() - items[-1][0]) * 1000.0
         tracked = bool(self._last[1].tracked) if self._last else False
-        return LivePose(
-            values, self.channels, len(items), tracked, latency, self.receiver.stats.as_dict()
-        )
+        stats = {**self.receiver.stats.as_dict(), "other_schema": self.other_schema}
+        return LivePose(values, self.channels, len(items), tracked, latency, stats)
 
     # -- recording
 
@@ -165,7 +170,7 @@ class LiveSession:
             "host": self.receiver.host,
             **(meta or {}),
         }
-        self.recorded = 0
+        self.recorded = self.other_schema = 0
         self.receiver.drain()  # the take starts now
 
     def _append(self, items: list[tuple[float, Frame]]) -> None:
@@ -178,6 +183,7 @@ class LiveSession:
                 journal_path(self._take_path), self._journal_schema, meta, 0.5
             )
         keep = [(t, f) for t, f in items if f.schema == self._journal_schema]
+        self.other_schema += len(items) - len(keep)
         if keep:
             self._journal.append(frames_to_records([f for _, f in keep], [t for t, _ in keep]))
             self.recorded += len(keep)
@@ -204,6 +210,7 @@ class LiveSession:
             if not k.startswith("journal_") and k != "recovered_from_journal"
         }
         meta["stats"] = self.receiver.stats.as_dict()
+        meta["other_schema_frames"] = self.other_schema
         final = Take(take.frames, take.source_time, take.receive_time, meta)
         final.save(out)
         jpath.unlink()

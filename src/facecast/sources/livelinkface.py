@@ -332,7 +332,11 @@ class LiveLinkFaceDecoder:
                 source_time=None if math.isnan(t) else t,
                 head_rotation=head,
                 eyes=eyes,
-                info={"device_id": p.device_id, "frame_number": p.frame_number},
+                info={
+                    "device_id": p.device_id,
+                    "subject": p.subject,
+                    "frame_number": p.frame_number,
+                },
             )
         ]
 

@@ -79,8 +79,9 @@ def encode_record(
 
 
 class OpenSeeFaceDecoder:
-    """Datagrams → ``openseeface16`` frames of one face (the first face id seen, unless given);
-    records of other faces are counted in ``other_faces``."""
+    """Datagrams → ``openseeface16`` frames, one per face record (``info["face_id"]``); with
+    ``face_id`` only that face's, records of other faces counted in ``other_faces``. A live
+    receiver follows one face itself (``Receiver(follow=...)``: the first seen by default)."""
 
     def __init__(self, face_id: int | None = None) -> None:
         self.face_id = face_id
@@ -90,9 +91,7 @@ class OpenSeeFaceDecoder:
         out = []
         for r in decode_datagram(data):
             fid = int(r["face_id"])
-            if self.face_id is None:
-                self.face_id = fid
-            if fid != self.face_id:
+            if self.face_id is not None and fid != self.face_id:
                 self.other_faces += 1
                 continue
             weights = np.empty(16, dtype=np.float32)

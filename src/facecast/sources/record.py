@@ -8,6 +8,7 @@ recording.
 
 from __future__ import annotations
 
+import math
 import os
 import threading
 import time
@@ -20,7 +21,7 @@ from facecast.sources.frame import frames_to_records
 from facecast.sources.transport import Receiver, Stats
 from facecast.takes import JournalWriter, Take, read_journal
 
-__all__ = ["RecordResult", "journal_path", "record", "record_video"]
+__all__ = ["RecordResult", "check_limits", "journal_path", "record", "record_video"]
 
 
 @dataclass(frozen=True)
@@ -52,13 +53,16 @@ def record(
     poll: float = 0.02,
     flush_interval: float = 0.5,
 ) -> RecordResult:
-    """Record from a started receiver until ``duration`` seconds, ``frames`` frames or ``stop``.
+    """Record from a started receiver until ``duration`` seconds, ``frames`` frames, ``stop`` is
+    set or Ctrl-C (with none of them: until stopped); what arrived is written as the take.
 
     Raises
     ------
     FacecastError
-        No frame arrived, or the journal or take cannot be written.
+        Bad limits; no frame arrived; the receiver failed (after the take of what arrived is
+        written); the journal or take cannot be written (the journal's path is named).
     """
+    check_limits(duration, frames)
     out = Path(output)
     jpath = _check_output(out)
     journal: JournalWriter | None = None
@@ -72,7 +76,7 @@ def record(
         **(meta or {}),
     }
     try:
-        while True:
+        while not receiver.failed:
             items = receiver.drain()
             if items:
                 if journal is None:
@@ -101,15 +105,37 @@ def record(
             if stop is not None and stop.is_set():
                 break
             time.sleep(poll)
+    except KeyboardInterrupt:
+        pass  # Ctrl-C ends a recording: what arrived becomes the take
     finally:
         if journal is not None:
             journal.close()
+    failed = receiver.failed
     if journal is None:
+        reason = failed or receiver.stats.last_error
         raise FacecastError(
             f"no frames received from {receiver.spec.name} on {receiver.host}:{receiver.port}"
-            + (f" (last error: {receiver.stats.last_error})" if receiver.stats.last_error else "")
+            + (f" (receiver failed: {failed})" if failed else "")
+            + (f" (last error: {reason})" if reason and not failed else "")
         )
-    return _finish(jpath, out, count, other, receiver.stats.as_dict())
+    try:
+        result = _finish(jpath, out, count, other, receiver.stats.as_dict())
+    except FacecastError as e:
+        raise FacecastError(f"{e}; the journal keeps what arrived", file=str(jpath)) from e
+    if failed:
+        raise FacecastError(
+            f"the receiver failed: {failed}; the {count} frames before it were written",
+            file=str(out),
+        )
+    return result
+
+
+def check_limits(duration: float | None, frames: int | None) -> None:
+    """Reject a duration that is not a positive finite number of seconds, or frames ≤ 0."""
+    if duration is not None and not (math.isfinite(duration) and duration > 0):
+        raise FacecastError(f"--duration must be a positive number of seconds (not {duration})")
+    if frames is not None and frames <= 0:
+        raise FacecastError(f"--frames must be a positive number (not {frames})")
 
 
 def _check_output(out: Path) -> Path:

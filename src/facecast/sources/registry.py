@@ -8,7 +8,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from facecast.errors import DecodeError
+from facecast.errors import DecodeError, StreamOutOfStep
 from facecast.sources import faceshift
 from facecast.sources.frame import Frame
 from facecast.sources.livelinkface import LiveLinkFaceDecoder
@@ -36,7 +36,8 @@ class FaceShiftStreamDecoder:
 
     ``frames(chunk)`` returns the frames completed by the chunk; messages that fail to decode are
     counted in ``errors`` (and the last reason kept in ``last_error``) without losing the stream.
-    A desynchronised stream raises :class:`DecodeError`: drop the connection.
+    A desynchronised stream raises :class:`StreamOutOfStep` carrying, in ``frames``, every frame
+    of the whole messages before the bad header: keep them, then drop the connection.
     """
 
     def __init__(self) -> None:
@@ -50,8 +51,16 @@ class FaceShiftStreamDecoder:
         self.stream = faceshift.MessageStream()
 
     def frames(self, data: bytes) -> list[Frame]:
+        try:
+            items = self.stream.feed(data)
+        except StreamOutOfStep as e:
+            e.frames = self._decode(e.messages)
+            raise
+        return self._decode(items)
+
+    def _decode(self, items: list) -> list[Frame]:
         out = []
-        for item in self.stream.feed(data):
+        for item in items:
             if isinstance(item, DecodeError):
                 self.errors += 1
                 self.last_error = str(item)
@@ -78,6 +87,13 @@ class SourceSpec:
     decoder: Callable[[], object]
     description: str
     hello: bytes = b""  # sent on connecting (TCP client): FaceShift's names request
+    follow: str = ""  # what tells several senders on one port apart: "subject", "face_id", "sender"
+
+    def stream_key(self, frame: Frame) -> str | None:
+        """The stream a decoded frame belongs to (None: one stream only, or keyed by sender)."""
+        if self.follow in ("subject", "face_id") and frame.info is not None:
+            return str(frame.info.get(self.follow))
+        return None
 
 
 SOURCES: dict[str, SourceSpec] = {
@@ -100,9 +116,28 @@ SOURCES: dict[str, SourceSpec] = {
         ),
         SourceSpec("faceshift-udp", "udp", 33433, FaceShiftDatagramDecoder, "FaceShift over UDP"),
         SourceSpec(
-            "livelinkface", "udp", 11111, LiveLinkFaceDecoder, "Epic Live Link Face (ARKit), UDP v6"
+            "livelinkface",
+            "udp",
+            11111,
+            LiveLinkFaceDecoder,
+            "Epic Live Link Face (ARKit), UDP v6",
+            follow="subject",
         ),
-        SourceSpec("vmc", "udp", 39539, VMCDecoder, "VMC protocol (OSC over UDP), as Marionette"),
-        SourceSpec("openseeface", "udp", 11573, OpenSeeFaceDecoder, "OpenSeeFace facetracker.py"),
+        SourceSpec(
+            "vmc",
+            "udp",
+            39539,
+            VMCDecoder,
+            "VMC protocol (OSC over UDP), as Marionette",
+            follow="sender",
+        ),
+        SourceSpec(
+            "openseeface",
+            "udp",
+            11573,
+            OpenSeeFaceDecoder,
+            "OpenSeeFace facetracker.py",
+            follow="face_id",
+        ),
     )
 }

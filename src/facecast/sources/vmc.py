@@ -1,5 +1,5 @@
 """VMC protocol: OSC over UDP from VSeeFace, VirtualMotionCapture, Waidayo, … (capture-protocols
-§7), parsed with python-osc.
+§7), parsed by facecast's bounded OSC parser (:mod:`facecast.sources.osc`); python-osc encodes.
 
 ``/VMC/Ext/Blend/Val (s name)(f value)`` messages accumulate until ``/VMC/Ext/Blend/Apply``, which
 emits one ``arkit52`` frame. Blend names match ARKit names case-insensitively (PerfectSync
@@ -8,7 +8,8 @@ eye blinks and ``jawOpen`` (judged), other names are counted in ``unknown_names`
 from ``/VMC/Ext/Bone/Pos "Head"`` and the eyes from ``LeftEye``/``RightEye``; Unity's left-handed
 frame is mirrored in z to facecast's tracker frame (inferred: the spec does not state the frame).
 ``/VMC/Ext/T`` gives the source time. Unknown addresses are ignored; messages with too few or
-mistyped arguments are dropped and counted.
+mistyped arguments are dropped and counted. At most :data:`MAX_UNKNOWN_NAMES` distinct unknown
+names are kept (the rest are only counted), so a sender inventing names cannot grow memory.
 """
 
 from __future__ import annotations
@@ -17,10 +18,10 @@ import math
 
 import numpy as np
 from pythonosc.osc_message_builder import OscMessageBuilder
-from pythonosc.osc_packet import OscPacket
 
 from facecast.channels import get_schema
 from facecast.errors import DecodeError
+from facecast.sources import osc
 from facecast.sources.frame import IDENTITY, Frame
 
 __all__ = ["VMCDecoder", "encode_apply", "encode_blend", "encode_bone", "encode_time"]
@@ -29,6 +30,7 @@ BLEND_VAL = "/VMC/Ext/Blend/Val"
 BLEND_APPLY = "/VMC/Ext/Blend/Apply"
 BONE_POS = "/VMC/Ext/Bone/Pos"
 TIME = "/VMC/Ext/T"
+MAX_UNKNOWN_NAMES = 256
 _VRM = {
     "blink_l": ("eyeBlinkLeft",),
     "blink_r": ("eyeBlinkRight",),
@@ -88,6 +90,7 @@ class VMCDecoder:
         self._eyes = [0.0, 0.0, 0.0, 0.0]
         self._time: float | None = None
         self.unknown_names: set[str] = set()
+        self.unknown_count = 0
         self.bad_messages = 0
 
     def _blend(self, params: list) -> None:
@@ -104,7 +107,9 @@ class VMCDecoder:
             for name in _VRM[key]:
                 self._weights[self._index[name.lower()]] = value
         else:
-            self.unknown_names.add(params[0])
+            self.unknown_count += 1
+            if len(self.unknown_names) < MAX_UNKNOWN_NAMES:
+                self.unknown_names.add(params[0][:64])
 
     def _bone(self, params: list) -> None:
         if (
@@ -127,15 +132,8 @@ class VMCDecoder:
 
     def frames(self, data: bytes) -> list[Frame]:
         """Frames completed by one datagram (one per ``Blend/Apply``)."""
-        try:
-            messages = OscPacket(data).messages
-        except Exception as e:  # python-osc raises several types for malformed packets
-            raise DecodeError(f"not an OSC packet: {type(e).__name__}: {e}") from e
         out = []
-        for timed in messages:
-            msg = timed.message
-            params = list(msg.params)
-            address = msg.address
+        for address, params in osc.parse(data):
             if address == BLEND_VAL:
                 self._blend(params)
             elif address == BONE_POS:
