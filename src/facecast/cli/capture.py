@@ -12,7 +12,6 @@ from pathlib import Path
 import numpy as np
 import typer
 from rich.live import Live
-from rich.markup import escape
 from rich.table import Table
 
 from facecast.cli import plain
@@ -88,10 +87,11 @@ def _angles(q) -> tuple[float, float, float]:
 
 
 def _view(rx: Receiver, extra: str = "") -> Table:
+    """The live view's table (shown by a :func:`~facecast.cli.plain` console: text as is)."""
     from facecast.channels import get_schema
 
     s = rx.stats
-    t = Table(title=escape(f"facecast: {rx.spec.name} on {rx.host}:{rx.port} {extra}".strip()))
+    t = Table(title=f"facecast: {rx.spec.name} on {rx.host}:{rx.port} {extra}".strip())
     t.add_column("")
     t.add_column("")
     latest = rx.latest()
@@ -99,12 +99,12 @@ def _view(rx: Receiver, extra: str = "") -> Table:
     t.add_row("frames / packets", f"{s.frames} / {s.packets}")
     t.add_row(
         "decode errors",
-        f"{s.decode_errors}" + (f"  ({escape(s.last_error)})" if s.last_error else ""),
+        f"{s.decode_errors}" + (f"  ({s.last_error})" if s.last_error else ""),
     )
     kernel = "" if s.kernel_drops is None else f" (+{s.kernel_drops} in the kernel)"
     t.add_row("drops / rejected / ignored", f"{s.drops}{kernel} / {s.rejected} / {s.ignored}")
     if s.following:
-        t.add_row("following", escape(s.following))
+        t.add_row("following", s.following)
     if s.time_fallbacks:
         t.add_row("times from arrival", str(s.time_fallbacks))
     jit = s.jitter_ms

@@ -185,6 +185,9 @@ class Receiver:
     follow : str, optional
         The stream to keep when several senders share the port (a Live Link Face subject name,
         an OpenSeeFace face id, a VMC sender address); default: the first seen.
+    receive_buffer : int
+        Bytes asked for the UDP socket's kernel buffer (a burst waits there; the kernel may
+        grant less, see ``stats.receive_buffer``).
 
     Examples
     --------
@@ -202,6 +205,7 @@ class Receiver:
         capacity: int = 1 << 17,
         reconnect_delay: float = 1.0,
         follow: str | None = None,
+        receive_buffer: int = RECV_BUFFER,
     ) -> None:
         if isinstance(source, str):
             if source not in SOURCES:
@@ -217,7 +221,9 @@ class Receiver:
         self.decoder = source.decoder()
         self.reconnect_delay = reconnect_delay
         self.follow = None if follow is None else str(follow)
+        self.receive_buffer = receive_buffer
         self._followed: str | None = self.follow
+        self.stats.following = self.follow or ""
         self._clock = StreamClock()
         self._buffer: deque[tuple[float, Frame]] = deque()
         self._capacity = capacity
@@ -242,7 +248,7 @@ class Receiver:
         s = socket.socket(family, kind)
         try:
             if kind == socket.SOCK_DGRAM:
-                s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECV_BUFFER)
+                s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, self.receive_buffer)
                 try:
                     s.setsockopt(socket.SOL_SOCKET, SO_RXQ_OVFL, 1)
                     self.stats.kernel_drops = 0
