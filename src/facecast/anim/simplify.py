@@ -24,6 +24,8 @@ Curves come back with free handles and evaluate as Blender F-curves (:mod:`facec
 from __future__ import annotations
 
 import itertools
+import os
+import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
@@ -32,10 +34,28 @@ import numpy as np
 
 from facecast.anim.curves import BEZIER, Curve
 
-try:  # the compiled engine is optional (extra "fast")
-    from facecast.anim import _simplify_jit
-except ImportError:  # pragma: no cover - exercised where numba is absent
-    _simplify_jit = None
+
+def _load_compiled():
+    """The compiled engine, or None without numba. numba caches compiled code next to the module
+    or in the home folder; where neither is writable (a read-only install, no home), the cache
+    goes to a fresh temporary folder, and where that fails too the NumPy engine is used."""
+    try:
+        from facecast.anim import _simplify_jit as jit
+    except ImportError:  # pragma: no cover - exercised where numba is absent
+        return None
+    except RuntimeError:  # numba: "cannot cache function ...: no locator available"
+        try:
+            import numba.core.config
+
+            os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="facecast-numba-")
+            numba.core.config.reload_config()
+            from facecast.anim import _simplify_jit as jit
+        except (OSError, RuntimeError):
+            return None
+    return jit
+
+
+_simplify_jit = _load_compiled()
 
 __all__ = [
     "HANDLE_FRACTIONS",

@@ -5,16 +5,16 @@ A packet's time is a claim. A frame rate of 0/0, a timestamp of 1e308 ms, a fram
 backwards would otherwise decide how long a take is. :class:`StreamClock` gives every frame a time
 on one clock, in order:
 
-- the first frame keeps its source time if it has a finite one of at most :data:`MAX_SOURCE_TIME`
-  seconds, else its arrival time;
-- a later frame keeps its source time (shifted by the clock's offset) when it moves forward, by no
-  more than the arrival gap plus :data:`MAX_STEP` seconds (so a tracker sent faster than real time
-  still keeps its own timing);
+- the first frame with a finite source time of at most :data:`MAX_SOURCE_TIME` seconds anchors
+  the source clock (continuing from the frames before it, if they had none);
+- a later frame keeps its source time (shifted by the clock's offset) when it moves forward from
+  the last frame that kept its own, by no more than the arrival gap plus :data:`MAX_STEP`
+  seconds (so a tracker sent faster than real time still keeps its own timing); it is never
+  placed before the frame ahead of it;
 - otherwise the frame gets the previous frame's time plus its arrival gap (at least
   :data:`MIN_STEP`), and ``fallbacks`` counts it;
 - when :data:`REANCHOR` frames in a row were refused but their source times agree with each other
-  (a sender restarted its clock), the clock re-anchors: the source clock is followed again from the
-  current time on, and ``reanchors`` counts it.
+  (a sender restarted its clock), the clock re-anchors on them, and ``reanchors`` counts it.
 
 So a take's length is bounded by what arrived (its arrival span plus :data:`MAX_STEP` per frame),
 never by what a packet claims; times are strictly increasing.
@@ -33,6 +33,12 @@ MIN_STEP = 1e-6
 REANCHOR = 3
 
 
+def _agree(refused: list[float]) -> bool:
+    """Whether the refused source times form a clock of their own (enough, each step forward)."""
+    steps = [b - a for a, b in itertools.pairwise(refused)]
+    return len(refused) >= REANCHOR and all(0.0 < d <= MAX_STEP for d in steps)
+
+
 class StreamClock:
     """Assign each arriving frame a believable, strictly increasing time (seconds)."""
 
@@ -40,43 +46,47 @@ class StreamClock:
         self.fallbacks = 0
         self.reanchors = 0
         self._offset = 0.0
-        self._last: tuple[float, float] | None = None  # (assigned time, arrival time)
+        self._last: tuple[float, float] | None = None  # (assigned time, arrival) of any frame
+        self._anchor: tuple[float, float] | None = None  # the same, of the last that kept its own
         self._refused: list[float] = []  # raw source times refused in a row
 
-    def _believable(self, source: float | None, arrival: float) -> bool:
-        if source is None or not math.isfinite(source) or abs(source) > MAX_SOURCE_TIME:
-            return False
+    def _next(self, arrival: float) -> float:
+        """Arrival-based time: the previous frame's time plus the arrival gap."""
         if self._last is None:
-            return True
+            return arrival
         last_t, last_r = self._last
-        step = source + self._offset - last_t
-        return 0.0 < step <= max(arrival - last_r, 0.0) + MAX_STEP
+        return last_t + max(arrival - last_r, MIN_STEP)
 
-    def _consistent_refusals(self) -> bool:
-        r = self._refused
-        return len(r) >= REANCHOR and all(0.0 < b - a <= MAX_STEP for a, b in itertools.pairwise(r))
+    def _keeps(self, source: float, arrival: float) -> bool:
+        anchor_t, anchor_r = self._anchor
+        step = source + self._offset - anchor_t
+        return 0.0 < step <= max(arrival - anchor_r, 0.0) + MAX_STEP
 
     def assign(self, source: float | None, arrival: float) -> float:
         """The time of a frame whose packet claims ``source`` (None: no claim), arrived at
         ``arrival`` (local clock, seconds)."""
-        if self._believable(source, arrival):
-            self._refused.clear()
+        sane = source is not None and math.isfinite(source) and abs(source) <= MAX_SOURCE_TIME
+        if sane and self._anchor is None:  # the first claim to believe: continue from here
+            t = source if self._last is None else self._next(arrival)
+            self._offset = t - source
+        elif sane and self._keeps(source, arrival):
             t = source + self._offset
+            if self._last is not None:
+                t = max(t, self._last[0] + MIN_STEP)
         else:
-            if self._last is None:
-                t = arrival
-                self._offset = 0.0
-            else:
-                last_t, last_r = self._last
-                t = last_t + max(arrival - last_r, MIN_STEP)
-            if source is not None and math.isfinite(source) and abs(source) <= MAX_SOURCE_TIME:
-                self._refused = [*self._refused[-(REANCHOR - 1) :], source]
-                if self._consistent_refusals():
-                    self._offset = t - source  # follow the source clock again from here
-                    self.reanchors += 1
-                    self._refused.clear()
-            else:
-                self._refused.clear()
+            t = self._next(arrival)
             self.fallbacks += 1
-        self._last = (t, arrival)
+            self._refused = [*self._refused[-(REANCHOR - 1) :], source] if sane else []
+            r = self._refused
+            if len(r) >= REANCHOR and all(
+                0.0 < b - a <= MAX_STEP for a, b in itertools.pairwise(r)
+            ):
+                self._offset = t - source  # a restarted sender clock: follow it from here
+                self.reanchors += 1
+                self._anchor = (t, arrival)
+                self._refused = []
+            self._last = (t, arrival)
+            return t
+        self._refused = []
+        self._anchor = self._last = (t, arrival)
         return t
