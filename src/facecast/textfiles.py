@@ -3,6 +3,8 @@ name the file."""
 
 from __future__ import annotations
 
+import csv
+import io
 import json
 import os
 from collections.abc import Iterator
@@ -12,7 +14,15 @@ from typing import Any
 
 from facecast.errors import FacecastError, InputFileError
 
-__all__ = ["check_format", "read_json", "read_text", "replacing", "write_atomic"]
+__all__ = [
+    "check_format",
+    "csv_rows",
+    "parse_json",
+    "read_json",
+    "read_text",
+    "replacing",
+    "write_atomic",
+]
 
 
 def read_text(
@@ -48,11 +58,29 @@ def read_json(
     missing: str = "no such file",
 ) -> Any:
     """The file parsed as JSON; errors as :func:`read_text`, plus invalid JSON."""
-    text = read_text(path, error, missing)
+    return parse_json(read_text(path, error, missing), os.fspath(path), error)
+
+
+def parse_json(text: str | bytes, shown: str, error: type[FacecastError] = InputFileError) -> Any:
+    """JSON text parsed; invalid, non-UTF-8 or absurdly nested JSON is ``error`` (``shown``)."""
     try:
         return json.loads(text)
-    except ValueError as e:
-        raise error(f"not valid JSON: {e}", file=os.fspath(path)) from e
+    except ValueError as e:  # UnicodeDecodeError included
+        raise error(f"not valid JSON: {e}", file=shown) from e
+    except RecursionError:
+        raise error("not valid JSON: nested too deeply", file=shown) from None
+
+
+def csv_rows(
+    text: str, shown: str, delimiter: str = ",", error: type[FacecastError] = InputFileError
+) -> list[tuple[int, list[str]]]:
+    """The non-blank rows of CSV text as (line number, cells); malformed CSV (an unclosed quote,
+    a cell over the csv module's field limit) is ``error`` naming the file and line."""
+    reader = csv.reader(io.StringIO(text), delimiter=delimiter)
+    try:
+        return [(reader.line_num, r) for r in reader if any(c.strip() for c in r)]
+    except csv.Error as e:
+        raise error(f"malformed CSV: {e}", file=shown, row=reader.line_num + 1) from e
 
 
 def check_format(

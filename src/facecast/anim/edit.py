@@ -24,6 +24,7 @@ import numpy as np
 from facecast.anim.curves import BEZIER, LINEAR, Curve
 from facecast.anim.insert import insert_curves
 from facecast.anim.store import curves_from_set, sample, set_from_curves
+from facecast.checks import finite
 from facecast.errors import TakeError
 from facecast.takes import Take, load_take
 from facecast.takes.curveset import CurveSet
@@ -116,7 +117,7 @@ def _check(take: Take, channel: str, frame: float) -> None:
     if channel not in take.curves.channels:
         raise TakeError(f"unknown rig channel {channel!r}")
     last = float(take.curves.x.max()) if take.curves.keys else 0.0
-    if not 0 <= frame <= last:
+    if not 0 <= frame <= last:  # NaN fails this too
         raise TakeError(f"frame {frame:g} is outside the take (0 to {last:g})")
 
 
@@ -154,6 +155,7 @@ def insert_key(
     """Make ``channel`` equal ``value`` at ``frame`` by a key on an offset layer (created if need
     be); the capture stays as it was."""
     _check(take, channel, frame)
+    finite(value, f"the value of {channel} (--value)", TakeError)
     lays = layers(take)
     i = _layer_index(lays, layer)
     current = float(combined_curves(take)[channel].evaluate(np.array([frame]))[0])

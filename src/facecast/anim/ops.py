@@ -11,6 +11,7 @@ import numpy as np
 from facecast.anim.bake import OneEuro, bake
 from facecast.anim.simplify import simplify_samples
 from facecast.anim.store import curves_from_baked, curves_from_set, sample, set_from_curves
+from facecast.checks import positive
 from facecast.errors import TakeError
 from facecast.retarget.mapping import DEFAULT_MAPPING
 from facecast.rig import load_rig
@@ -57,8 +58,7 @@ def simplify_take(
     output: str | os.PathLike | None = None,
 ) -> SimplifyReport:
     """Simplify a baked take's curves within ``max_error`` rig units (measured at every frame)."""
-    if not max_error > 0:
-        raise TakeError(f"--max-error must be positive, not {max_error}")
+    positive(max_error, "--max-error", TakeError)
     take = load_take(path)
     if take.curves is None:
         raise TakeError("the take has no curves yet: run facecast bake first", file=os.fspath(path))
@@ -88,7 +88,7 @@ def sampled_table(take: Take, fps: float | None = None) -> tuple[list[str], np.n
     from facecast.anim.edit import combined_curves
 
     cs = take.curves
-    rate = fps or cs.fps
+    rate = cs.fps if fps is None else positive(fps, "the frame rate (--fps)", TakeError)
     curves = combined_curves(take)  # capture + active layers
     last = max(float(c.x[-1]) for c in curves.values() if len(c)) / cs.fps
     frames = np.arange(int(np.floor(last * rate + 1e-9)) + 1)

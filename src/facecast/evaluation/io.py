@@ -25,7 +25,14 @@ def read_responses(
     A ``.json`` file is a study written by ``facecast eval import``; a CSV whose header names
     ``respondent, stimulus, scale, rating`` is a long CSV; any other CSV is a LimeSurvey export.
     """
-    p = Path(path)
+    responses = _read(Path(path), design, allow_extra)
+    if not len(responses.respondents):
+        raise InputFileError("no respondents: nothing to analyse", file=os.fspath(path))
+    return responses
+
+
+def _read(p: Path, design, allow_extra: bool) -> Responses:
+    """A study file, a long CSV or a LimeSurvey export, by what the file is."""
     if p.suffix.lower() == ".json":
         study = load_study(p)
         if design is not None:
@@ -33,14 +40,14 @@ def read_responses(
             if d.id != study.design.id:
                 raise DataFileError(
                     f"the study was imported with design {study.design.id!r}, not {d.id!r}",
-                    file=os.fspath(path),
+                    file=os.fspath(p),
                 )
         return study
     if design is None:
-        raise InputFileError("a CSV of responses needs --design", file=os.fspath(path))
+        raise InputFileError("a CSV of responses needs --design", file=os.fspath(p))
     d = design if isinstance(design, StudyDesign) else load_design(design)
     if not p.is_file():
-        raise InputFileError("no such file", file=os.fspath(path))
+        raise InputFileError("no such file", file=os.fspath(p))
     head = p.read_bytes()[:4096].decode("utf-8-sig", errors="replace").splitlines()
     first = head[0] if head else ""
     if is_long_header([c.strip().strip('"') for c in first.split(",")]):

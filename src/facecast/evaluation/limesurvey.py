@@ -22,7 +22,7 @@ import numpy as np
 from facecast.errors import DataFileError, InputFileError
 from facecast.evaluation.design import StudyDesign
 from facecast.evaluation.responses import MISSING, Responses
-from facecast.textfiles import read_text, write_atomic
+from facecast.textfiles import csv_rows, read_text, write_atomic
 
 __all__ = [
     "FIXED_COLUMNS",
@@ -174,8 +174,7 @@ def read_limesurvey_csv(
     """
     shown = os.fspath(path)
     text = read_text(path)
-    reader = csv.reader(io.StringIO(text), delimiter=sep)
-    rows = [(reader.line_num, r) for r in reader if any(c.strip() for c in r)]
+    rows = csv_rows(text, shown, sep)
     if not rows:
         raise InputFileError("empty file (no header row)", file=shown)
     header = [c.strip() for c in rows[0][1]]

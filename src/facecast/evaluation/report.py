@@ -53,6 +53,8 @@ def _analysed(responses: Responses, o: ReportOptions) -> tuple[Responses, Screen
     """The respondents the analysis uses (flagged ones dropped if asked) and the screening."""
     screening = screen_respondents(responses, o.screen_rule, o.screen_min_share)
     if o.exclude_flagged and screening.flagged.any():
+        if screening.flagged.all():
+            raise FacecastError("every respondent is flagged by the screening: nothing is left")
         return responses.subset(~screening.flagged), screening
     return responses, screening
 

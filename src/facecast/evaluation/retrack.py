@@ -30,7 +30,6 @@ said so in ``notes``; one that runs past the take's end is not the take that dro
 
 from __future__ import annotations
 
-import csv
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -42,6 +41,7 @@ from facecast.errors import FacecastError
 from facecast.evaluation.design import EKMAN
 from facecast.evaluation.tables import ideal_tables, jaccard, normalise
 from facecast.frames import FrameBatch
+from facecast.textfiles import csv_rows
 
 __all__ = [
     "LEVELS",
@@ -156,13 +156,11 @@ def read_labels(path: str | os.PathLike) -> list[Label]:
         text = path.read_text("utf-8-sig")
     except (OSError, UnicodeDecodeError) as e:
         raise FacecastError(f"cannot read the labels: {e}", file=str(path)) from e
-    rows = list(csv.reader(text.splitlines()))
-    if not rows or [c.strip().lower() for c in rows[0][:3]] != ["start", "end", "emotion"]:
+    lines = csv_rows(text, str(path), error=FacecastError)
+    if not lines or [c.strip().lower() for c in lines[0][1][:3]] != ["start", "end", "emotion"]:
         raise FacecastError("the header must be start,end,emotion", file=str(path), row=1)
     out = []
-    for n, row in enumerate(rows[1:], start=2):
-        if not any(c.strip() for c in row):
-            continue
+    for n, row in lines[1:]:
         if len(row) < 3:
             raise FacecastError("needs start,end,emotion", file=str(path), row=n)
         vals = []

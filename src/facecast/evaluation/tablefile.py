@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from facecast.errors import InputFileError
-from facecast.textfiles import read_text, write_atomic
+from facecast.textfiles import csv_rows, read_text, write_atomic
 
 __all__ = ["read_table_csv", "write_table_csv"]
 
@@ -42,8 +42,7 @@ def read_table_csv(path: str | os.PathLike) -> np.ndarray:
     """
     shown = os.fspath(path)
     text = read_text(path)
-    reader = csv.reader(io.StringIO(text))
-    rows = [(reader.line_num, [c.strip() for c in r]) for r in reader if any(c.strip() for c in r)]
+    rows = [(line, [c.strip() for c in r]) for line, r in csv_rows(text, shown)]
     if not rows:
         raise InputFileError("empty file", file=shown)
     first_line, first = rows[0]

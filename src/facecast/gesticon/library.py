@@ -41,6 +41,7 @@ from sqlalchemy import (
 from sqlalchemy.engine import Engine
 from sqlalchemy.exc import SQLAlchemyError
 
+from facecast.archive import json_type, open_archive, read_json_member, read_member
 from facecast.errors import FacecastError, TakeError
 from facecast.takes import Take
 from facecast.textfiles import replacing
@@ -388,20 +389,21 @@ class Gesticon:
         return path
 
     def import_clip(self, path: str | os.PathLike) -> int:
-        """Add a clip from a ``.fcclip`` file; returns the new id."""
-        import zipfile
-
+        """Add a clip from a ``.fcclip`` file; returns the new id (sizes and fields are checked
+        before anything is stored)."""
         shown = os.fspath(path)
-        try:
-            with zipfile.ZipFile(path) as z:
-                info = json.loads(z.read("clip.json"))
-                data = z.read("take.fctake")
-        except FileNotFoundError:
-            raise GesticonError("no such clip file", file=shown) from None
-        except (zipfile.BadZipFile, KeyError, ValueError, OSError) as e:
-            raise GesticonError(f"not a facecast clip file: {e}", file=shown) from e
+        with open_archive(path, shown, GesticonError, "facecast clip file") as z:
+            info = read_json_member(z, "clip.json", shown, GesticonError)
+            data = read_member(z, "take.fctake", shown, GesticonError)
         if info.get("format") != "facecast.clip" or info.get("version") != 1:
             raise GesticonError("not a version-1 facecast clip", file=shown, column="format")
+        json_type(info.get("name"), str, shown, "name", GesticonError)
+        for key in ("category", "emotion", "performer", "notes"):
+            if info.get(key) is not None:
+                json_type(info[key], str, shown, key, GesticonError)
+        tags = json_type(info.get("tags", []), list, shown, "tags", GesticonError)
+        if not all(isinstance(t, str) for t in tags):
+            raise GesticonError("tags are not words", file=shown, column="tags")
         try:
             take = Take.from_bytes(data, shown)
         except TakeError as e:

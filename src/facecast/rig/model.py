@@ -134,6 +134,13 @@ def _fail(path: str, field_: str, message: str) -> RigError:
     return RigError(message, file=path, column=field_)
 
 
+def _list(data: dict, key: str, path: str) -> list:
+    value = data.get(key, [])
+    if not isinstance(value, list):
+        raise _fail(path, key, "must be a list")
+    return value
+
+
 def _num(path: str, where: str, value: Any) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
         raise _fail(path, where, f"must be a finite number, got {value!r}")
@@ -155,7 +162,7 @@ def _parse(data: Any, path: str) -> ControlRig:
     if not isinstance(rid, str) or not rid:
         raise _fail(path, "id", "must be a non-empty string")
     controls = []
-    for i, c in enumerate(data.get("controls", [])):
+    for i, c in enumerate(_list(data, "controls", path)):
         where = f"controls[{i}]"
         name = c.get("name") if isinstance(c, dict) else None
         if not isinstance(name, str) or not name:
@@ -169,7 +176,7 @@ def _parse(data: Any, path: str) -> ControlRig:
         info = {k: v for k, v in c.items() if k not in ("name", "axes")}
         controls.append(Control(name, axes, info))
     properties = []
-    for i, p in enumerate(data.get("properties", [])):
+    for i, p in enumerate(_list(data, "properties", path)):
         where = f"properties[{i}]"
         if not isinstance(p, dict) or not isinstance(p.get("name"), str):
             raise _fail(path, f"{where}.name", "must be a non-empty string")
@@ -181,7 +188,7 @@ def _parse(data: Any, path: str) -> ControlRig:
         info = {k: v for k, v in p.items() if k not in ("name", "min", "max", "default")}
         properties.append(Property(p["name"], lo, hi, default, info))
     bones = []
-    for i, b in enumerate(data.get("bones", [])):
+    for i, b in enumerate(_list(data, "bones", path)):
         where = f"bones[{i}]"
         if not isinstance(b, dict) or not isinstance(b.get("name"), str):
             raise _fail(path, f"{where}.name", "must be a non-empty string")
@@ -213,7 +220,7 @@ def _parse(data: Any, path: str) -> ControlRig:
     if len(set(rig.channels)) != len(rig.channels):
         raise _fail(path, "bones", "two rig channels share a name")
     drivers = []
-    for i, d in enumerate(data.get("drivers", [])):
+    for i, d in enumerate(_list(data, "drivers", path)):
         where = f"drivers[{i}]"
         if not isinstance(d, dict) or d.get("channel") not in rig.index:
             got = d.get("channel") if isinstance(d, dict) else d

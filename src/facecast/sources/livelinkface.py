@@ -24,6 +24,7 @@ import math
 import os
 import re
 import struct
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -179,6 +180,7 @@ def frames_from_table(table: Table, fps: float = 60.0) -> FrameBatch:
 
 VERSION = 6
 MAX_STRING = 1024
+MAX_RECORDING = 1 << 30  # bytes of a .gesichter once unpacked
 VALUES = 61
 _I32 = struct.Struct(">i")
 _TIME = struct.Struct(">ifiiB")
@@ -352,11 +354,14 @@ def read_gesichter(path: str | os.PathLike) -> list[bytes]:
     """
     shown = os.fspath(path)
     try:
-        raw = gzip.decompress(Path(path).read_bytes())
+        with gzip.open(path, "rb") as f:
+            raw = f.read(MAX_RECORDING + 1)  # a gzip bomb is read no further than this
     except FileNotFoundError:
         raise InputFileError("no such file", file=shown) from None
-    except (OSError, EOFError) as e:
+    except (OSError, EOFError, zlib.error) as e:
         raise InputFileError(f"not a gzip .gesichter recording: {e}", file=shown) from e
+    if len(raw) > MAX_RECORDING:
+        raise InputFileError(f"more than {MAX_RECORDING} bytes once unpacked", file=shown)
     if len(raw) < 5 or raw[0] != VERSION:
         raise InputFileError("not a version-6 .gesichter recording", file=shown)
     (count,) = struct.unpack_from(">I", raw, 1)

@@ -15,6 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from facecast.channels import conversion_matrix, get_schema
+from facecast.checks import port as check_port
+from facecast.checks import positive
 from facecast.errors import FacecastError
 from facecast.frames import FrameBatch
 from facecast.sources import faceshift, livelinkface, openseeface, vmc
@@ -147,12 +149,11 @@ def send_frames(
     """
     if protocol not in PROTOCOLS:
         raise FacecastError(f"unknown protocol {protocol!r} (protocols: {', '.join(PROTOCOLS)})")
-    if not speed > 0:
-        raise FacecastError(f"speed must be positive, not {speed}")
+    positive(speed, "--speed")
     if rate not in ("real", "max"):
         raise FacecastError(f"rate must be real or max, not {rate!r}")
     transport, default_port = PROTOCOLS[protocol]
-    port = default_port if port is None else port
+    port = default_port if port is None else check_port(port)
     packets = encode_frames(batch, protocol)
     times = batch.time - (batch.time[0] if len(batch) else 0.0)
     start = time.perf_counter()

@@ -5,15 +5,13 @@ Every error names the file, the 1-based row and the column, so a user can find t
 
 from __future__ import annotations
 
-import csv
-import io
 import os
 from dataclasses import dataclass
 
 import numpy as np
 
 from facecast.errors import InputFileError
-from facecast.textfiles import read_text
+from facecast.textfiles import csv_rows, read_text
 
 __all__ = ["Table", "check_row_lengths", "numeric_columns", "read_table"]
 
@@ -35,23 +33,12 @@ def read_table(path: str | os.PathLike) -> Table:
     """
     shown = os.fspath(path)
     text = read_text(path)
-    reader = csv.reader(io.StringIO(text))
-    header: list[str] | None = None
-    rows: list[list[str]] = []
-    lines: list[int] = []
-    try:
-        for cells in reader:
-            if not any(c.strip() for c in cells):
-                continue
-            if header is None:
-                header = [c.strip() for c in cells]
-                continue
-            rows.append(cells)
-            lines.append(reader.line_num)
-    except csv.Error as e:
-        raise InputFileError(f"malformed CSV: {e}", file=shown, row=reader.line_num) from e
-    if header is None:
+    found = csv_rows(text, shown)
+    if not found:
         raise InputFileError("empty file (no header row)", file=shown)
+    header = [c.strip() for c in found[0][1]]
+    rows = [cells for _, cells in found[1:]]
+    lines = [line for line, _ in found[1:]]
     seen: set[str] = set()
     for name in header:
         key = name.lower()

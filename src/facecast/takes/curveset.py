@@ -7,10 +7,13 @@ the two handles. :mod:`facecast.anim` evaluates and edits them.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+
+from facecast.errors import TakeError
 
 __all__ = ["CURVE_ARRAYS", "CurveSet"]
 
@@ -45,9 +48,39 @@ class CurveSet:
     meta: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        n = int(self.offsets[-1]) if len(self.offsets) else 0
-        if len(self.offsets) != len(self.channels) + 1 or len(self.x) != n:
-            raise ValueError("curve arrays do not match their channels")
+        """Check shapes, kinds and values (the arrays may come from a damaged file).
+
+        Raises
+        ------
+        TakeError
+            A frame rate that is not a positive number, offsets that do not index the keys,
+            arrays of the wrong shape or kind, non-finite keys or handles, unknown interpolation.
+        """
+        fps = self.fps
+        if (
+            isinstance(fps, bool)
+            or not isinstance(fps, (int, float, np.number))
+            or not (math.isfinite(fps) and fps > 0)
+        ):
+            raise TakeError(f"curve frame rate {fps!r} is not a positive number")
+        if not all(isinstance(c, str) for c in self.channels):
+            raise TakeError("curve channels are not names")
+        off = np.asarray(self.offsets)
+        if off.shape != (len(self.channels) + 1,) or off.dtype.kind not in "iu":
+            raise TakeError("curve offsets do not match their channels")
+        if len(off) and (off[0] != 0 or (np.diff(off) < 0).any()):
+            raise TakeError("curve offsets do not run from 0 upwards")
+        n = int(off[-1]) if len(off) else 0
+        shapes = {"x": (n,), "y": (n,), "interp": (n,), "left": (n, 2), "right": (n, 2),
+                  "auto": (n,)}  # fmt: skip
+        for name, shape in shapes.items():
+            a = np.asarray(getattr(self, name))
+            if a.shape != shape or a.dtype.kind not in "biuf":
+                raise TakeError(f"curve array {name} has shape {a.shape}, not {shape}")
+            if a.dtype.kind == "f" and not np.isfinite(a).all():
+                raise TakeError(f"curve array {name} holds non-finite numbers")
+        if n and not np.isin(self.interp, (0, 1, 2)).all():
+            raise TakeError("curve interpolation is not 0, 1 or 2")
 
     @property
     def keys(self) -> int:

@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from facecast.archive import json_type, open_archive, read_json_member, read_npy
 from facecast.channels import get_schema
 from facecast.errors import FacecastError, TakeError
 from facecast.frames import FrameBatch
@@ -57,7 +58,10 @@ class Take:
     def __post_init__(self) -> None:
         n = len(self.frames)
         for name in ("source_time", "receive_time"):
-            arr = np.ascontiguousarray(getattr(self, name), dtype=np.float64)
+            try:
+                arr = np.ascontiguousarray(getattr(self, name), dtype=np.float64)
+            except (TypeError, ValueError):
+                raise TakeError(f"{name} is not numbers") from None
             if arr.shape != (n,):
                 raise TakeError(f"{name} must have shape ({n},), got {arr.shape}")
             object.__setattr__(self, name, arr)
@@ -125,36 +129,54 @@ class Take:
         return out.getvalue()
 
 
+def _header(z: zipfile.ZipFile, shown: str) -> dict:
+    """``take.json``, its fields checked for type before anything is built from them."""
+    h = read_json_member(z, "take.json", shown, TakeError)
+    if h.get("format") != FORMAT or h.get("version") != VERSION:
+        raise TakeError(f"not a version-{VERSION} take", file=shown, column="format")
+    json_type(h.get("schema"), str, shown, "schema", TakeError)
+    for key in ("source", "meta"):
+        json_type(h.setdefault(key, {}), dict, shown, key, TakeError)
+    _member_map(h.get("arrays"), (*_RAW, "source_time", "receive_time"), shown, "arrays")
+    if "curves" in h:
+        c = json_type(h["curves"], dict, shown, "curves", TakeError)
+        json_type(c.get("fps"), (int, float), shown, "curves.fps", TakeError)
+        channels = json_type(c.get("channels"), list, shown, "curves.channels", TakeError)
+        if not all(isinstance(n, str) for n in channels):
+            raise TakeError("curve channels are not names", file=shown, column="curves.channels")
+        json_type(c.setdefault("meta", {}), dict, shown, "curves.meta", TakeError)
+        _member_map(c.get("arrays"), CURVE_ARRAYS, shown, "curves.arrays")
+    return h
+
+
+def _member_map(value: Any, needed: tuple[str, ...], shown: str, field: str) -> dict:
+    m = json_type(value, dict, shown, field, TakeError)
+    missing = [k for k in needed if not isinstance(m.get(k), str)]
+    if missing:
+        raise TakeError(f"no member named for {', '.join(missing)}", file=shown, column=field)
+    return m
+
+
 def _load_zip(source: Path | io.BytesIO, shown: str) -> Take:
-    try:
-        with zipfile.ZipFile(source) as z:
-            header = json.loads(z.read("take.json"))
-            if header.get("format") != FORMAT or header.get("version") != VERSION:
-                raise TakeError(f"not a version-{VERSION} take", file=shown, column="format")
-            arrays = {}
-            for name, member in header["arrays"].items():
-                arrays[name] = np.load(io.BytesIO(z.read(member)), allow_pickle=False)
-            curves = None
-            if "curves" in header:
-                ch = header["curves"]
-                ca = {
-                    k: np.load(io.BytesIO(z.read(m)), allow_pickle=False)
-                    for k, m in ch["arrays"].items()
-                }
-                curves = CurveSet(ch["fps"], tuple(ch["channels"]), meta=ch.get("meta", {}), **ca)
-    except (zipfile.BadZipFile, KeyError, ValueError, TypeError, OSError) as e:
-        raise TakeError(f"not a readable take file: {e}", file=shown) from e
+    with open_archive(source, shown, TakeError, "take file") as z:
+        header = _header(z, shown)
+        arrays = {k: read_npy(z, m, shown, TakeError) for k, m in header["arrays"].items()
+                  if k in (*_RAW, "source_time", "receive_time")}  # fmt: skip
+        curves = None
+        if "curves" in header:
+            ch = header["curves"]
+            ca = {k: read_npy(z, ch["arrays"][k], shown, TakeError) for k in CURVE_ARRAYS}
+            try:
+                curves = CurveSet(ch["fps"], tuple(ch["channels"]), meta=ch["meta"], **ca)
+            except TakeError as e:
+                raise TakeError(f"inconsistent curves: {e.message}", file=shown) from e
     schema = get_schema(header["schema"])
     if list(schema.channels) != header.get("channels", list(schema.channels)):
         raise TakeError("channel list differs from its schema", file=shown, column="channels")
     try:
-        frames = FrameBatch(
-            **{k: arrays[k] for k in _RAW}, schema=schema, source=header.get("source", {})
-        )
-        return Take(
-            frames, arrays["source_time"], arrays["receive_time"], header.get("meta", {}), curves
-        )
-    except (KeyError, FacecastError) as e:
+        frames = FrameBatch(**{k: arrays[k] for k in _RAW}, schema=schema, source=header["source"])
+        return Take(frames, arrays["source_time"], arrays["receive_time"], header["meta"], curves)
+    except FacecastError as e:
         raise TakeError(f"inconsistent take: {e}", file=shown) from e
 
 

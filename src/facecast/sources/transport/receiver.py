@@ -31,6 +31,7 @@ from collections import deque
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 
+from facecast.checks import port as check_port
 from facecast.errors import DecodeError, FacecastError, StreamOutOfStep
 from facecast.sources.frame import Frame
 from facecast.sources.registry import SOURCES, SourceSpec
@@ -214,8 +215,7 @@ class Receiver:
         self.spec = source
         self.host = host
         self.requested_port = source.default_port if port is None else port
-        if not 0 <= self.requested_port <= 65535:
-            raise FacecastError(f"port {self.requested_port} is outside 0..65535")
+        check_port(self.requested_port, "port")
         self.allow = None if allow is None else parse_allow(list(allow))
         self.stats = Stats()
         self.decoder = source.decoder()
