@@ -2,7 +2,8 @@
 
 - decode: frames per second of each facecast decoder on pre-built packets, against a baseline in
   the same run that unpacks the same packet with one ``struct.unpack`` and no checks (the paper
-  add-on's style);
+  add-on's style); for VMC the baseline is python-osc parsing the same datagrams (facecast's
+  bounded OSC parser replaced it, issue 13);
 - latency: a separate sender process stamps each OpenSeeFace record with ``time.time()`` and sends
   it over loopback UDP at 60 and 1,000 frames/s; the latency is the time until the frame is
   available from the receiver's buffer (drained every 0.2 ms), p50 and p99.
@@ -59,8 +60,13 @@ def baseline(name: str, data: list[bytes], fmt: str | None) -> float:
         n1 = struct.unpack_from(">i", data[0], 1)[0]
         n2 = struct.unpack_from(">i", data[0], 5 + n1)[0]
         fmt = f">Bi{n1}si{n2}sifiiB61f"
-    elif name == "vmc":
-        return float("nan")
+    elif name == "vmc":  # python-osc's own parser (OSC messages only, no frames)
+        from pythonosc.osc_packet import OscPacket
+
+        t = time.perf_counter()
+        for p in data:
+            _ = OscPacket(p).messages
+        return len(data) / (time.perf_counter() - t)
     s = struct.Struct(fmt)
     t = time.perf_counter()
     for p in data:
@@ -114,7 +120,8 @@ def main() -> None:
     ap.add_argument("--write-readme", action="store_true")
     args = ap.parse_args()
     head = (
-        "| protocol | decode, frames/s | baseline (one struct.unpack, no checks) | ratio | target |"
+        "| protocol | decode, frames/s | baseline: one struct.unpack, no checks (VMC: python-osc "
+        "parsing the same datagrams) | ratio | target |"
     )
     lines = [head, "|---|---|---|---|---|"]
     for name, (data, factory, fmt) in packets(args.packets).items():

@@ -24,7 +24,7 @@ from facecast.textfiles import parse_json
 
 __all__ = ["MAX_MEMBER", "open_archive", "read_json_member", "read_member", "read_npy"]
 
-MAX_MEMBER = 1 << 30  # 1 GiB: an hour of 61 channels at 60 fps is 53 MB
+MAX_MEMBER = 256 << 20  # bytes: an hour of 61 channels at 60 fps is 53 MB, 256 MiB ~ 4.8 hours
 _DAMAGE = (zipfile.BadZipFile, zlib.error, EOFError, OSError, NotImplementedError, RuntimeError,
            ValueError, struct.error)  # fmt: skip
 
@@ -32,13 +32,20 @@ _DAMAGE = (zipfile.BadZipFile, zlib.error, EOFError, OSError, NotImplementedErro
 def open_archive(
     source, shown: str, error: type[FacecastError], what: str = "archive"
 ) -> zipfile.ZipFile:
-    """The zip archive ``source`` (a path or a binary file object); ``what`` names it in errors."""
+    """The zip archive ``source`` (a path or a binary file object); ``what`` names it in errors.
+    An archive whose members declare more than :data:`MAX_MEMBER` bytes in all is refused before
+    anything is unpacked."""
     try:
-        return zipfile.ZipFile(source)
+        z = zipfile.ZipFile(source)
     except FileNotFoundError:
         raise error("no such file", file=shown) from None
     except _DAMAGE as e:
         raise error(f"not a readable {what}: {e}", file=shown) from e
+    total = sum(i.file_size for i in z.infolist())
+    if total > MAX_MEMBER:
+        z.close()
+        raise error(f"unpacks to {total} bytes (at most {MAX_MEMBER}): not a {what}", file=shown)
+    return z
 
 
 def read_member(

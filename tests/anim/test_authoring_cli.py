@@ -53,7 +53,7 @@ def test_filter_and_errors(tmp_path, take):
     for args, expect in (
         (["bake", take, "--filter", "kalman"], "unknown filter 'kalman'"),
         (["simplify", take, "--max-error", "0.01"], "no curves yet: run facecast bake first"),
-        (["simplify", take, "--max-error", "0"], "--max-error must be positive"),
+        (["simplify", take, "--max-error", "0"], "--max-error must be a positive number"),
         (["export", take, "-o", tmp_path / "x.csv", "--raw", "--sampled"], "not both"),
         (["bake", tmp_path / "none.fctake"], "no such take"),
     ):

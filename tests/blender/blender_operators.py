@@ -157,6 +157,21 @@ out["punch_in"] = {
 mark("live_stop")
 assert bpy.ops.facecast.live_stop() == {"FINISHED"}
 
+mark("allow list and a failing receiver")
+s.allow = "127.0.0.2"  # the sender below is 127.0.0.1: refused and counted
+assert bpy.ops.facecast.live_start() == {"FINISHED"}
+port = runtime.session().receiver.port
+pump(stream(batch.select(slice(0, 20)), speed=20.0))
+out["allow"] = {"errors": s.errors, "recorded": s.recorded, "status": s.status}
+runtime.session().receiver._sock.close()  # not a packet's fault: the socket goes away
+for _ in range(50):
+    if runtime.session() is None:
+        break
+    runtime._tick()
+    time.sleep(0.02)
+out["failed"] = {"status": s.status, "session_gone": runtime.session() is None}
+s.allow = ""
+
 scene.frame_start, scene.frame_end = 0, 2
 s.render_path = str(folder / "clip.mp4")
 scene.render.resolution_percentage = 100

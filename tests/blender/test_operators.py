@@ -31,3 +31,7 @@ def test_capture_edit_store_and_render_through_the_operators(blender, assets, tm
     assert min(changed) >= 40 - 4 and max(changed) <= 80 + 4  # the range and its blends only
     assert out["punch_in"]["brows_unchanged"]  # region "mouth" only
     assert out["render"]["size"] > 1000
+    # the live panel's allow list refuses other senders, and a receiver failure is shown
+    assert out["allow"]["errors"] == 20 and out["allow"]["status"] == "live"
+    assert out["failed"]["status"].startswith("failed: socket error")
+    assert out["failed"]["session_gone"]

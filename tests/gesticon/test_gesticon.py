@@ -72,7 +72,7 @@ def test_clip_files_round_trip(lib, tmp_path):
     np.testing.assert_array_equal(other.take(new).curves.x, take.curves.x)
     bad = tmp_path / "bad.fcclip"
     bad.write_bytes(b"not a zip")
-    with pytest.raises(GesticonError, match="not a facecast clip file"):
+    with pytest.raises(GesticonError, match="not a readable facecast clip file"):
         other.import_clip(bad)
 
 

@@ -56,3 +56,13 @@ def test_a_huge_forward_claim_cannot_stretch_the_take():
     # every frame claims one hour more: the length stays bounded by arrival plus MAX_STEP a frame
     t, c = run([(i * 3600.0, i / 60) for i in range(100)])
     assert t[-1] - t[0] <= 100 / 60 + 100 * MAX_STEP and c.fallbacks == 99
+
+
+def test_a_fallback_after_a_stall_does_not_make_the_good_frames_after_it_fall_back():
+    # frame 10 arrives 50 ms late with a bad claim; frames 11.. keep their own clock
+    pairs = [(i / 1000, i / 1000) for i in range(10)]
+    pairs.append((float("nan"), 0.059))
+    pairs += [(i / 1000, 0.059 + (i - 10) * 1e-5) for i in range(11, 100)]
+    t, c = run(pairs)
+    assert c.fallbacks == 1 and (np.diff(t) > 0).all()
+    np.testing.assert_allclose(t[-30:], np.arange(70, 100) / 1000)  # back on the source clock

@@ -204,7 +204,9 @@ def record_cmd(
         (f"stopped by {stop.signal}: " if stop.signal else "")
         + f"{result.frames} frames ({result.take.frames.schema.id}), {s['decode_errors']} decode "
         f"errors, {s['drops']} drops{kernel}, {s['rejected']} rejected, {s['ignored']} from "
-        f"other senders, {s['time_fallbacks']} times from arrival -> {result.path}"
+        f"other senders, {s['time_fallbacks']} times from arrival"
+        + (f", {result.other_schema} of another schema left out" if result.other_schema else "")
+        + f" -> {result.path}"
     )
 
 

@@ -69,24 +69,21 @@ class StreamClock:
         if sane and self._anchor is None:  # the first claim to believe: continue from here
             t = source if self._last is None else self._next(arrival)
             self._offset = t - source
+            kept = t
         elif sane and self._keeps(source, arrival):
-            t = source + self._offset
-            if self._last is not None:
-                t = max(t, self._last[0] + MIN_STEP)
+            kept = source + self._offset  # the source clock itself, before any clamping
+            # a fallback frame placed ahead of it (after a stall) stays ahead: order is kept
+            t = kept if self._last is None else max(kept, self._last[0] + MIN_STEP)
         else:
             t = self._next(arrival)
             self.fallbacks += 1
             self._refused = [*self._refused[-(REANCHOR - 1) :], source] if sane else []
-            r = self._refused
-            if len(r) >= REANCHOR and all(
-                0.0 < b - a <= MAX_STEP for a, b in itertools.pairwise(r)
-            ):
-                self._offset = t - source  # a restarted sender clock: follow it from here
+            if _agree(self._refused):  # a restarted sender clock: follow it from here
+                self._offset = t - source
                 self.reanchors += 1
-                self._anchor = (t, arrival)
-                self._refused = []
+                self._anchor, self._refused = (t, arrival), []
             self._last = (t, arrival)
             return t
         self._refused = []
-        self._anchor = self._last = (t, arrival)
+        self._anchor, self._last = (kept, arrival), (t, arrival)
         return t
