@@ -65,7 +65,7 @@ def sequence(source: str, frames) -> list[int]:
     return [round(float(f.weights[_JAW[source]]) * SCALE) for f in frames]
 
 
-def send_all(port: int, datagrams: list[bytes], pace: int = 50, host: str = "127.0.0.1") -> None:
+def send_all(port: int, datagrams, pace: int = 50, host: str = "127.0.0.1") -> None:
     family = socket.AF_INET6 if ":" in host else socket.AF_INET
     with socket.socket(family, socket.SOCK_DGRAM) as s:
         for k, d in enumerate(datagrams):

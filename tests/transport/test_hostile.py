@@ -126,6 +126,23 @@ def test_vmc_unknown_names_are_counted_but_not_kept_without_bound():
     assert max(len(n) for n in d.unknown_names) <= 64
 
 
+def test_a_vmc_sender_inventing_names_over_loopback_cannot_grow_memory():
+    from tests.transport.test_soak import rss_mb
+
+    with Receiver("vmc", port=0) as rx:
+        send_all(rx.port, [valid("vmc", 1)])
+        assert wait_for(lambda: rx.stats.frames == 1)
+        before = rss_mb()
+        names = (vmc.encode_blend(f"N{i:06d}" + "x" * 1000, 0.5) for i in range(20_000))
+        send_all(rx.port, names)  # made one at a time: the test itself keeps none of them
+        send_all(rx.port, [valid("vmc", 2)])
+        assert wait_for(lambda: rx.stats.frames == 2)
+        grown = rss_mb() - before
+        kept = len(rx.decoder.unknown_names)
+    assert kept == vmc.MAX_UNKNOWN_NAMES and rx.decoder.unknown_count == 20_000
+    assert grown < 5.0  # the 20,000 names (20 MB of them) are counted, not kept
+
+
 def _llf(i: int, subject: str) -> bytes:
     w = np.zeros(61, np.float32)
     w[17] = i / 1000
