@@ -139,7 +139,7 @@ def test_a_vmc_sender_inventing_names_over_loopback_cannot_grow_memory():
         assert wait_for(lambda: rx.stats.frames == 2)
         grown = rss_mb() - before
         kept = len(rx.decoder.unknown_names)
-    assert kept == vmc.MAX_UNKNOWN_NAMES and rx.decoder.unknown_count == 20_000
+    assert kept == vmc.MAX_UNKNOWN_NAMES and rx.stats.unknown_names == 20_000
     assert grown < 5.0  # the 20,000 names (20 MB of them) are counted, not kept
 
 

@@ -43,7 +43,7 @@ RECV_BUFFER = 4 * 1024 * 1024
 SO_RXQ_OVFL = getattr(socket, "SO_RXQ_OVFL", 40)  # Linux ≥ 2.6.33
 MAX_CONNECTIONS = 4
 IDLE_TIMEOUT = 10.0  # seconds without a byte before a TCP server closes a connection
-_DECODER_COUNTERS = ("bad_messages", "unknown_count", "other_faces")
+_DECODER_COUNTERS = ("bad_messages", "unknown_count")
 _U32 = struct.Struct("I")
 
 
@@ -56,6 +56,7 @@ class Stats:
     frames: int = 0
     decode_errors: int = 0
     bad_messages: int = 0
+    unknown_names: int = 0
     rejected: int = 0
     ignored: int = 0
     drops: int = 0
@@ -403,7 +404,10 @@ class Receiver:
                 if errors:
                     self.stats.count(decode_errors=errors)
                     self.stats.last_error = str(getattr(feed.decoder, "last_error", ""))[:300]
-                self.stats.count(bad_messages=counts.get("bad_messages", 0))
+                self.stats.count(
+                    bad_messages=counts.get("bad_messages", 0),
+                    unknown_names=counts.get("unknown_count", 0),
+                )
         self._push(frames, now)
 
     def _recv(self, sock: socket.socket, ancillary: bool) -> tuple[bytes, str]:
