@@ -2,7 +2,6 @@
 unpacked: one line, exit 1, and the importing process stays small (issue 13 item 6)."""
 
 import json
-import os
 import subprocess
 import sys
 import zipfile
@@ -20,18 +19,30 @@ def _bomb(path):
                 f.write(chunk)
 
 
+PEAK = """
+import sys
+from facecast.cli.main import main
+try:
+    main(sys.argv[2:])
+finally:  # this process's own peak (VmHWM; rusage would include the forking parent's pages)
+    peak = [x for x in open("/proc/self/status") if x.startswith("VmHWM:")][0].split()[1]
+    open(sys.argv[1], "w").write(peak)
+"""
+
+
 def test_a_zip_bomb_clip_is_refused_before_it_is_unpacked(tmp_path):
     bomb = tmp_path / "bomb.fcclip"
     _bomb(bomb)
     assert bomb.stat().st_size < 2 << 20
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "facecast", "gesticon", "import", str(bomb),
+    peak = tmp_path / "peak"
+    r = subprocess.run(
+        [sys.executable, "-c", PEAK, str(peak), "gesticon", "import", str(bomb),
          "--db", str(tmp_path / "g.db")],
-        stderr=subprocess.PIPE, text=True,
+        capture_output=True, text=True, timeout=120,
     )  # fmt: skip
-    err = proc.stderr.read()
-    _, status, usage = os.wait4(proc.pid, 0)
-    assert os.waitstatus_to_exitcode(status) == 1, err
-    assert "unpacks to" in err and "bomb.fcclip" in err and len(err.strip().splitlines()) == 1
-    print(f"peak resident {usage.ru_maxrss / 1024:.0f} MiB")
-    assert usage.ru_maxrss < 150 * 1024  # KiB: far below the 300 MiB it would unpack to
+    assert r.returncode == 1, r.stderr
+    assert "unpacks to" in r.stderr and "bomb.fcclip" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+    kib = int(peak.read_text())
+    print(f"peak resident {kib / 1024:.0f} MiB")
+    assert kib < 150 * 1024  # far below the 300 MiB it would unpack to
