@@ -28,8 +28,12 @@ def bake_take(
     filter: OneEuro | None = None,
     output: str | os.PathLike | None = None,
 ) -> Take:
-    """Bake a take's raw frames onto the rig; writes the take (in place unless ``output``)."""
-    take = load_take(path)
+    """Bake a take's raw frames onto the rig; writes the take (in place unless ``output``). ``path``
+    may be any frame file (:func:`~facecast.sources.files.import_take`); such a file is never
+    written over: its take goes beside it (:func:`~facecast.sources.files.take_output`)."""
+    from facecast.sources.files import import_take, take_output
+
+    take = import_take(path)
     baked = bake(take, mapping, rig, fps, filter=filter)
     meta = {
         "rig": baked.rig.id,
@@ -38,7 +42,7 @@ def bake_take(
         "filter": None if filter is None else filter.__dict__,
     }
     out = take.with_curves(set_from_curves(curves_from_baked(baked), fps, meta))
-    out.save(output or path)
+    out.save(output or take_output(path))
     return out
 
 

@@ -17,7 +17,9 @@ def register(app: typer.Typer) -> None:
 
 
 def bake(
-    take: Path = typer.Argument(..., help="Take (.fctake)."),
+    take: Path = typer.Argument(
+        ..., help="Take (.fctake), or any frame file (its take is written beside it)."
+    ),
     fps: float = typer.Option(30.0, "--fps", help="Scene frame rate (the paper's 30)."),
     filter: str = typer.Option(
         None, "--filter", help="one-euro to smooth jitter (off by default)."
@@ -29,13 +31,15 @@ def bake(
     """Bake the take's raw stream onto the rig: one key per frame per rig channel."""
     from facecast.anim.bake import OneEuro
     from facecast.anim.ops import bake_take
+    from facecast.sources.files import take_output
 
     if filter not in (None, "one-euro"):
         raise FacecastError(f"unknown filter {filter!r} (filters: one-euro)")
+    output = output or take_output(take)
     out = bake_take(take, fps, mapping, rig, OneEuro() if filter else None, output)
     plain(stderr=True).print(
         f"{len(out)} raw frames -> {out.curves.keys} keys on {len(out.curves.channels)} channels "
-        f"at {fps:g} fps -> {output or take}"
+        f"at {fps:g} fps -> {output}"
     )
 
 

@@ -233,7 +233,9 @@ def send(
 
 
 def export(
-    take: Path = typer.Argument(..., help="Take (.fctake or an interrupted recording's .journal)."),
+    take: Path = typer.Argument(
+        ..., help="Take (.fctake, a recording's .journal, or any frame file: take import)."
+    ),
     output: Path = typer.Option(..., "-o", "--output", help="CSV to write."),
     raw: bool = typer.Option(False, "--raw", help="The raw stream."),
     sampled: bool = typer.Option(False, "--sampled", help="The rig curves at every frame."),
@@ -245,11 +247,11 @@ def export(
     the raw stream (--raw) or of the rig curves at every frame (--sampled)."""
     from facecast.export import export_take
     from facecast.export.rawcsv import write_raw_csv
-    from facecast.takes import load_take
+    from facecast.sources.files import import_take
 
     if raw and sampled:
         raise FacecastError("choose --raw (the raw stream) or --sampled (the rig curves), not both")
-    t = load_take(take)
+    t = import_take(take)
     if not raw and not sampled:
         path = export_take(t, output)
         msg = f"{len(t)} frames -> {path}"

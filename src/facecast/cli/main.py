@@ -19,6 +19,7 @@ from facecast.cli import (
     gesticon,
     mapping,
     retarget,
+    take,
 )
 from facecast.errors import FacecastError
 
@@ -57,6 +58,7 @@ evaluation.register(app)
 character.register(app)
 blender.register(app)
 demo.register(app)
+take.register(app)
 
 
 def main(argv: list[str] | None = None) -> None:

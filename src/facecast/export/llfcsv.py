@@ -1,6 +1,8 @@
 """A take as a Live Link Face take CSV (the iPhone app's format, capture-protocols §6), so other
 tools read facecast takes: ``Timecode,BlendshapeCount`` then the 61 values by the app's header
-names (its own column order), one row per raw frame, timecode at 60 fps."""
+names (its own column order), one row per raw frame. The timecode continues an imported take's
+start timecode at its rate (``frames.source``: ``start_timecode``, ``timecode_fps``), else it runs
+from 00:00:00:00 at 60 fps."""
 
 from __future__ import annotations
 
@@ -13,7 +15,7 @@ import numpy as np
 
 from facecast.channels import conversion_matrix, get_schema
 from facecast.errors import FacecastError
-from facecast.sources.livelinkface import SCHEMA, angles_from_pose
+from facecast.sources.livelinkface import SCHEMA, angles_from_pose, timecode_seconds
 from facecast.takes import Take
 from facecast.textfiles import write_atomic
 
@@ -29,14 +31,25 @@ _SWAP = {
 CSV_ORDER = tuple(_SWAP.get(n, n) for n in get_schema(SCHEMA).channels)
 
 
-def _timecode(t: float, start: float) -> str:
-    frames = round((start + t) * 60.0 * 1000.0) / 1000.0  # sub-frame to 3 decimals, as the app
+def _timecode(t: float, start: float, fps: float = 60.0) -> str:
+    frames = round((start + t) * fps * 1000.0) / 1000.0  # sub-frame to 3 decimals, as the app
     whole = int(np.floor(frames))
     sub = frames - whole
-    ss, ff = divmod(whole, 60)
+    ss, ff = divmod(whole, round(fps))
     mm, ss = divmod(ss, 60)
     hh, mm = divmod(mm, 60)
     return f"{hh:02d}:{mm:02d}:{ss:02d}:{ff:02d}.{round(sub * 1000) % 1000:03d}"
+
+
+def _start(source: dict) -> tuple[float, float]:
+    """The timecode rate and the start time (seconds) of an imported take, else 60 and 0."""
+    fps = source.get("timecode_fps", 60.0)
+    if isinstance(fps, bool) or not isinstance(fps, int | float) or not 0 < fps <= 1000:
+        fps = 60.0
+    try:
+        return float(fps), timecode_seconds(str(source.get("start_timecode", "")), fps)
+    except ValueError:
+        return float(fps), 0.0
 
 
 def write_llf_csv(take: Take, path: str | os.PathLike) -> Path:
@@ -56,6 +69,8 @@ def write_llf_csv(take: Take, path: str | os.PathLike) -> Path:
     out = io.StringIO()
     w = csv.writer(out, lineterminator="\n")
     w.writerow(["Timecode", "BlendshapeCount", *CSV_ORDER])
+    fps, start = _start(f.source)
     for i in range(len(f)):
-        w.writerow([_timecode(float(f.time[i]), 0.0), 61, *(f"{v:.10f}" for v in values[i, order])])
+        code = _timecode(float(f.time[i]), start, fps)
+        w.writerow([code, 61, *(f"{v:.10f}" for v in values[i, order])])
     return write_atomic(path, out.getvalue())

@@ -6,13 +6,15 @@ import os
 from collections.abc import Callable
 from pathlib import Path
 
+from facecast.checks import positive
 from facecast.errors import DecodeError, FacecastError, InputFileError
 from facecast.frames import FrameBatch
 from facecast.sources import faceshift, genericcsv, livelinkface
 from facecast.sources.frame import frames_to_batch
 from facecast.sources.tabular import Table, read_table
+from facecast.takes import Take
 
-__all__ = ["FILE_READERS", "FILE_SUFFIXES", "read_frames"]
+__all__ = ["FILE_READERS", "FILE_SUFFIXES", "import_take", "read_frames", "take_output"]
 
 
 def _read_take(path: str | os.PathLike) -> FrameBatch:
@@ -61,10 +63,10 @@ FILE_READERS: tuple[tuple[str, Callable[[list[str]], bool], Callable[[Table], Fr
 )
 
 
-def read_frames(path: str | os.PathLike) -> FrameBatch:
+def read_frames(path: str | os.PathLike, fps: float | None = None) -> FrameBatch:
     """Read any supported frame file: a take (``.fctake``, or the ``.journal`` of an interrupted
     recording), a FaceShift ``.fsb`` clip, an LLV ``.gesichter`` recording, a Live Link Face take
-    CSV or a generic frame CSV.
+    CSV (its timecode at ``fps``, default 60) or a generic frame CSV.
 
     Raises
     ------
@@ -75,7 +77,36 @@ def read_frames(path: str | os.PathLike) -> FrameBatch:
     if reader is not None:
         return reader(path)
     table = read_table(path)
-    for _name, recognises, parse in FILE_READERS:
+    for name, recognises, parse in FILE_READERS:
         if recognises(table.header):
+            if name == "livelinkface-csv" and fps is not None:
+                return parse(table, positive(fps, "--fps", InputFileError))
             return parse(table)
     raise AssertionError("the generic reader accepts every header")
+
+
+def take_output(path: str | os.PathLike) -> Path:
+    """Where a command that writes in place puts the take made from ``path``: the take itself,
+    the take an interrupted recording's journal belonged to, or ``FILE.fctake`` beside any other
+    file (never over an existing file)."""
+    p = Path(path)
+    if p.suffix.lower() == ".fctake":
+        return p
+    out = p.with_suffix("") if p.suffix.lower() == ".journal" else p
+    out = out if out.suffix.lower() == ".fctake" else out.with_suffix(".fctake")
+    if out.exists():
+        raise FacecastError(f"{out} exists: give -o to write elsewhere", file=os.fspath(p))
+    return out
+
+
+def import_take(path: str | os.PathLike, fps: float | None = None) -> Take:
+    """Any frame file as a take: a take or journal as it is, any other file's frames (see
+    :func:`read_frames`) with where they came from in ``meta["imported_from"]``; a Live Link
+    Face take CSV keeps its start timecode (``frames.source["start_timecode"]``)."""
+    if Path(path).suffix.lower() in (".fctake", ".journal"):
+        from facecast.takes import load_take
+
+        return load_take(path)
+    batch = read_frames(path, fps)
+    meta = {"imported_from": {"file": Path(path).name, "format": batch.source.get("format")}}
+    return Take.from_frames(batch, meta=meta)

@@ -171,7 +171,8 @@ def frames_from_table(table: Table, fps: float = 60.0) -> FrameBatch:
         source={
             "format": "livelinkface-csv",
             "file": table.path,
-            "start_timecode": table.rows[0][0],
+            "start_timecode": table.rows[0][0].strip(),
+            "timecode_fps": fps,
         },
     )
 
