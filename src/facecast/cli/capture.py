@@ -59,12 +59,19 @@ def _receiver(
     return Receiver(spec, port=port, host=where, allow=allowed, follow=follow)
 
 
+class _SignalStop(threading.Event):
+    """Set by Ctrl-C or SIGTERM; ``signal`` names which ("" while unset)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.signal = ""
+
+
 @contextmanager
 def _stop_on_signals():
     """An event set by Ctrl-C or SIGTERM while the block runs (the handlers are restored after):
     a recording ends cleanly and keeps what arrived."""
-    stop = threading.Event()
-    stop.signal = ""
+    stop = _SignalStop()
 
     def handler(signum, _frame):
         stop.signal = signal.Signals(signum).name
