@@ -387,6 +387,7 @@ BAD_ARGUMENTS = [
     (["bake", "{raw}", "--fps", "inf", "-o", "{o}/b.fctake"], "--fps"),
     (["bake", "{raw}", "--fps", "0", "-o", "{o}/b.fctake"], "fps"),
     (["bake", "{raw}", "--fps", "nan", "-o", "{o}/b.fctake"], "fps"),
+    (["bake", "{raw}", "--fps", "1e9", "-o", "{o}/b.fctake"], "at most 1000"),
     (["export", "{baked}", "--sampled", "--fps", "nan", "-o", "{o}/s.csv"], "fps"),
     (["export", "{baked}", "--sampled", "--fps", "-5", "-o", "{o}/s.csv"], "fps"),
     (["simplify", "{baked}", "--max-error", "nan", "-o", "{o}/s.fctake"], "max-error"),

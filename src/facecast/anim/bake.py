@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from facecast.checks import positive
+from facecast.checks import frame_rate
 from facecast.errors import TakeError
 from facecast.retarget.engine import Retargeter
 from facecast.rig import ControlRig
@@ -156,7 +156,7 @@ def _frames(take: Take, fps: float, max_gap: float | None) -> tuple[np.ndarray, 
     """The frame numbers a bake of ``take`` at ``fps`` covers, and the gap beyond which a pose is
     held (2.5 frames by default). Raises TakeError for an empty take or a rate that is not
     positive."""
-    positive(fps, "the frame rate (--fps)", TakeError)
+    frame_rate(fps, "the frame rate (--fps)", TakeError)
     if not len(take):
         raise TakeError("the take has no frames")
     k = np.arange(int(np.floor(take.frames.time[-1] * fps + 1e-9)) + 1)

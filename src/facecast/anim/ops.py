@@ -11,7 +11,7 @@ import numpy as np
 from facecast.anim.bake import OneEuro, bake
 from facecast.anim.simplify import simplify_samples
 from facecast.anim.store import curves_from_baked, curves_from_set, sample, set_from_curves
-from facecast.checks import positive
+from facecast.checks import frame_rate, positive
 from facecast.errors import TakeError
 from facecast.retarget.mapping import DEFAULT_MAPPING
 from facecast.rig import load_rig
@@ -92,7 +92,7 @@ def sampled_table(take: Take, fps: float | None = None) -> tuple[list[str], np.n
     from facecast.anim.edit import combined_curves
 
     cs = take.curves
-    rate = cs.fps if fps is None else positive(fps, "the frame rate (--fps)", TakeError)
+    rate = cs.fps if fps is None else frame_rate(fps, "the frame rate (--fps)", TakeError)
     curves = combined_curves(take)  # capture + active layers
     last = max(float(c.x[-1]) for c in curves.values() if len(c)) / cs.fps
     frames = np.arange(int(np.floor(last * rate + 1e-9)) + 1)

@@ -7,12 +7,12 @@ the two handles. :mod:`facecast.anim` evaluates and edits them.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
+from facecast.checks import frame_rate
 from facecast.errors import TakeError
 
 __all__ = ["CURVE_ARRAYS", "CurveSet"]
@@ -54,15 +54,13 @@ class CurveSet:
         ------
         TakeError
             A frame rate that is not a positive number, offsets that do not index the keys,
-            arrays of the wrong shape or kind, non-finite keys or handles, unknown interpolation.
+            arrays of the wrong shape or kind, non-finite keys or handles, unknown interpolation,
+            keys of a channel not in increasing frame order.
         """
         fps = self.fps
-        if (
-            isinstance(fps, bool)
-            or not isinstance(fps, (int, float, np.number))
-            or not (math.isfinite(fps) and fps > 0)
-        ):
-            raise TakeError(f"curve frame rate {fps!r} is not a positive number")
+        if isinstance(fps, bool) or not isinstance(fps, (int, float, np.number)):
+            raise TakeError(f"curve frame rate {fps!r} is not a number")
+        frame_rate(fps, "the curves' frame rate", TakeError)
         if not all(isinstance(c, str) for c in self.channels):
             raise TakeError("curve channels are not names")
         off = np.asarray(self.offsets)
@@ -81,6 +79,11 @@ class CurveSet:
                 raise TakeError(f"curve array {name} holds non-finite numbers")
         if n and not np.isin(self.interp, (0, 1, 2)).all():
             raise TakeError("curve interpolation is not 0, 1 or 2")
+        inside = np.ones(max(n - 1, 0), dtype=bool)  # neighbours within one channel
+        starts = off[1:-1] - 1
+        inside[starts[(starts >= 0) & (starts < n - 1)]] = False
+        if (np.diff(np.asarray(self.x, dtype=np.float64))[inside] <= 0).any():
+            raise TakeError("curve keys are not in increasing frame order")
 
     @property
     def keys(self) -> int:
