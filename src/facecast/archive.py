@@ -15,7 +15,6 @@ import io
 import struct
 import zipfile
 import zlib
-from typing import Any
 
 import numpy as np
 
@@ -113,13 +112,3 @@ def read_npy(z: zipfile.ZipFile, name: str, shown: str, error: type[FacecastErro
         raise error(f"{name!r} declares {shape} of {dtype} but holds {len(body)} bytes", file=shown)
     arr = np.frombuffer(body, dtype=dtype, count=count)
     return arr.reshape(shape[::-1]).T.copy() if fortran else arr.reshape(shape).copy()
-
-
-def json_type(value: Any, kind: type | tuple, shown: str, field: str, error) -> Any:
-    """``value`` when it is of ``kind`` (bool is no number), else ``error`` naming the field."""
-    if isinstance(value, bool) and bool not in (kind if isinstance(kind, tuple) else (kind,)):
-        raise error(f"{field} has the wrong type (bool)", file=shown, column=field)
-    if not isinstance(value, kind):
-        raise error(f"{field} has the wrong type ({type(value).__name__})", file=shown,
-                    column=field)  # fmt: skip
-    return value

@@ -98,6 +98,16 @@ def check_format(
     return data
 
 
+def json_type(value: Any, kind: type | tuple, shown: str, field: str, error) -> Any:
+    """``value`` when it is of ``kind`` (bool is no number), else ``error`` naming the field."""
+    if isinstance(value, bool) and bool not in (kind if isinstance(kind, tuple) else (kind,)):
+        raise error(f"{field} has the wrong type (bool)", file=shown, column=field)
+    if not isinstance(value, kind):
+        raise error(f"{field} has the wrong type ({type(value).__name__})", file=shown,
+                    column=field)  # fmt: skip
+    return value
+
+
 @contextmanager
 def replacing(
     path: str | os.PathLike, error: type[FacecastError] = FacecastError

@@ -41,10 +41,10 @@ from sqlalchemy import (
 from sqlalchemy.engine import Engine
 from sqlalchemy.exc import SQLAlchemyError
 
-from facecast.archive import json_type, open_archive, read_json_member, read_member
+from facecast.archive import open_archive, read_json_member, read_member
 from facecast.errors import FacecastError, TakeError
 from facecast.takes import Take
-from facecast.textfiles import replacing
+from facecast.textfiles import json_type, replacing
 
 __all__ = ["CATEGORIES", "MIGRATIONS", "Clip", "Gesticon", "GesticonError", "default_db_path"]
 

@@ -8,7 +8,6 @@ recording.
 
 from __future__ import annotations
 
-import math
 import os
 import threading
 import time
@@ -16,6 +15,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from facecast.checks import positive
 from facecast.errors import FacecastError
 from facecast.sources.frame import frames_to_records
 from facecast.sources.transport import Receiver, Stats
@@ -132,10 +132,10 @@ def record(
 
 def check_limits(duration: float | None, frames: int | None) -> None:
     """Reject a duration that is not a positive finite number of seconds, or frames ≤ 0."""
-    if duration is not None and not (math.isfinite(duration) and duration > 0):
-        raise FacecastError(f"--duration must be a positive number of seconds (not {duration})")
-    if frames is not None and frames <= 0:
-        raise FacecastError(f"--frames must be a positive number (not {frames})")
+    if duration is not None:
+        positive(duration, "--duration")
+    if frames is not None:
+        positive(frames, "--frames")
 
 
 def _check_output(out: Path) -> Path:

@@ -19,12 +19,12 @@ from typing import Any
 
 import numpy as np
 
-from facecast.archive import json_type, open_archive, read_json_member, read_npy
+from facecast.archive import open_archive, read_json_member, read_npy
 from facecast.channels import get_schema
 from facecast.errors import FacecastError, TakeError
 from facecast.frames import FrameBatch
 from facecast.takes.curveset import CURVE_ARRAYS, CurveSet
-from facecast.textfiles import write_atomic
+from facecast.textfiles import json_type, write_atomic
 
 __all__ = ["FORMAT", "Take", "load_take"]
 

@@ -230,7 +230,6 @@ class Receiver:
         self._capacity = capacity
         self._lock = threading.Lock()
         self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
         self._threads: list[threading.Thread] = []
         self._sock: socket.socket | None = None
         self.port: int | None = None
@@ -287,7 +286,7 @@ class Receiver:
         if s is not None:
             s.settimeout(0.1)
             self._sock, self.port = s, s.getsockname()[1]
-        self._thread = self._spawn(target, self.spec.name)
+        self._spawn(target, self.spec.name)
         return self
 
     def _spawn(self, target, name: str, *args) -> threading.Thread:
@@ -320,7 +319,7 @@ class Receiver:
         self._stop.set()
         for th in self._threads:
             th.join(timeout=5.0)
-        self._threads, self._thread = [], None
+        self._threads = []
         if self._sock is not None:
             self._sock.close()
             self._sock = None
@@ -375,14 +374,13 @@ class Receiver:
             return
         with self._lock:
             for f in frames:
-                before = self._clock.fallbacks
                 f.source_time = self._clock.assign(f.source_time, now)
-                self.stats.time_fallbacks += self._clock.fallbacks - before
                 if len(self._buffer) >= self._capacity:
                     self._buffer.popleft()
                     self.stats.drops += 1
                 self._buffer.append((now, f))
                 self.stats.note_frame(now, f.source_time)
+            self.stats.time_fallbacks = self._clock.fallbacks
 
     def _decode(self, feed: _Feed, data: bytes, now: float) -> None:
         """Decode one packet or chunk; whatever it raises is counted against the packet."""
