@@ -119,7 +119,10 @@ def _drivers(scene_desc, mesh_ob, arm_ob) -> None:
                 continue
             t = scene_desc.targets[channel]
             var = drv.variables.new()
-            var.name = names[channel] = f"v{i}"
+            var.name = f"v{i}"
+            # the driver reads the scene's value (scale × the rig's: radians for a rotation
+            # keyed in degrees); the rig's k apply to the rig's value
+            names[channel] = var.name if t.scale == 1 else f"{1 / t.scale!r}*{var.name}"
             if t.kind == "bone" and t.transform:
                 var.type = "TRANSFORMS"
                 tgt = var.targets[0]

@@ -5,7 +5,7 @@ import shutil
 import numpy as np
 import pytest
 
-from facecast.character import find_assets, load_assets
+from facecast.character import FaceModel, find_assets, load_assets
 from facecast.character.assets import INSTALL_HINT, AssetsMissing, _read_target, to_blender
 from facecast.rig import load_rig
 from facecast.rig.drivers import DriverMatrix
@@ -140,3 +140,27 @@ def test_packed_face_data_loads_as_the_original(model, tmp_path, monkeypatch):
     with pytest.raises(AssetsMissing, match="not a packed face file") as e:
         load_assets(bad)
     assert e.value.file == str(bad)
+
+
+def test_scene_shape_weights_follow_the_shapes_by_name_with_extra_shapes():
+    """With undriven extra shapes (the glb's full set, the --direct render's ARKit 52), every
+    driven shape keeps its own weight: the same as in the scene without extras, and 0 for the
+    extras (the drivers once went by position and landed on the wrong shapes)."""
+    from facecast.character.scene import character_scene
+    from facecast.rig import load_rig
+
+    try:
+        model = FaceModel.load()
+    except AssetsMissing as e:
+        pytest.skip(str(e))
+    rig = load_rig("mhx-panel")
+    plain = character_scene(model, rig)
+    full = character_scene(model, rig, model.shape_names)
+    values = np.zeros((1, len(rig.channels)))
+    values[0, rig.index["PJaw.z"]] = 0.2
+    values[0, rig.index["Jaw.rot_z"]] = -3.0
+    a, b = plain.shape_weights(values)[0], full.shape_weights(values)[0]
+    for s, name in enumerate(full.shapes):
+        expect = a[plain.shapes.index(name)] if name in plain.shapes else 0.0
+        assert b[s] == pytest.approx(expect), name
+    assert b[full.shapes.index("jawOpen")] > 0.5 and b[full.shapes.index("jawRight")] > 0.5

@@ -150,7 +150,9 @@ class CharacterScene:
         """(F, C) rig values → (F, S) shape-key values, as the drivers compute them."""
         v = np.atleast_2d(np.asarray(values, dtype=np.float32))
         out = np.zeros((len(v), len(self.shapes)), np.float32)
-        for s, d in enumerate(self.drivers):
+        where = {name: s for s, name in enumerate(self.shapes)}
+        for d in self.drivers:  # only driven shapes have drivers: match them by name
+            s = where[d.shape]
             for channel, k, lo, hi in d.terms:
                 out[:, s] += np.clip(np.float32(k) * v[:, self.rig.index[channel]], lo, hi)
         return np.clip(out, 0.0, 1.0)
