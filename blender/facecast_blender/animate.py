@@ -18,7 +18,9 @@ import numpy as np
 from . import bridge
 
 CAPTURE_TRACK = "facecast capture"
+LAYER_TRACK = "facecast layer "  # + the layer's name: one NLA track per offset layer
 EDIT_SUFFIX = " edit"
+EDIT_LAYER = "edit"  # the core's default layer, which becomes the board's edit action
 
 
 @lru_cache(maxsize=8)
@@ -92,7 +94,7 @@ def load_take(arm_ob, curves: dict, targets: dict, take_name: str = "take"):
     (blend *Combine*). Returns ``(capture action, edit action)``."""
     adt = arm_ob.animation_data or arm_ob.animation_data_create()
     for track in list(adt.nla_tracks):
-        if track.name == CAPTURE_TRACK:
+        if track.name == CAPTURE_TRACK or track.name.startswith(LAYER_TRACK):
             adt.nla_tracks.remove(track)
     keep = adt.action if adt.action and adt.action.name.endswith(EDIT_SUFFIX) else None
     capture = write_action(arm_ob, curves, targets, f"{take_name} capture")
@@ -110,6 +112,46 @@ def load_take(arm_ob, curves: dict, targets: dict, take_name: str = "take"):
     bridge.fcurves_for(arm_ob, edit.name)  # give the edit action its slot (kept edits stay)
     adt.action_blend_type = "COMBINE"  # offsets: add locations, multiply quaternions
     return capture, edit
+
+
+def put_layers(arm_ob, take, targets: dict, take_name: str, edit_action) -> dict:
+    """The take's offset layers on the board, never merged into the capture: the ``edit`` layer's
+    keys in the edit action (where keys set by hand go), every other layer in an action of its
+    own on an NLA track ``facecast layer NAME`` above the capture, blend *Combine*, muted when the
+    core would not count it (muted, or another layer soloed). Returns ``{layer: action name}``."""
+    from facecast.anim.edit import active_layers, layer_curves, layers
+
+    adt = arm_ob.animation_data
+    active = {lay["name"] for lay in active_layers(take)}
+    out = {}
+    for lay in layers(take):
+        curves = layer_curves(lay)
+        if lay["name"] == EDIT_LAYER and EDIT_LAYER in active:
+            fcurves = bridge.fcurves_for(arm_ob, edit_action.name)
+            for channel, curve in curves.items():
+                t = targets.get(channel)
+                if t is not None:
+                    bridge.write_curve(fcurves, t.data_path, t.index, _scaled(curve, t.scale))
+            out[lay["name"]] = edit_action.name
+            continue
+        adt.action = None  # write the layer's action, then move it onto its track
+        action = write_action(arm_ob, curves, targets, f"{take_name} {lay['name']}")
+        slot = getattr(adt, "action_slot", None)
+        adt.action = None
+        track = adt.nla_tracks.new()
+        track.name = LAYER_TRACK + lay["name"]
+        start = int(min((c.x[0] for c in curves.values()), default=0))
+        strip = track.strips.new(action.name, start, action)
+        if slot is not None and hasattr(strip, "action_slot"):
+            strip.action_slot = slot
+        strip.blend_type = "COMBINE"
+        strip.extrapolation = "HOLD"  # a layer's offsets hold their end values, as in the core
+        track.mute = lay["name"] not in active
+        out[lay["name"]] = action.name
+    adt.action = edit_action
+    bridge.fcurves_for(arm_ob, edit_action.name)
+    adt.action_blend_type = "COMBINE"
+    return out
 
 
 def gaze_curves(curves: dict) -> tuple[dict, dict]:
@@ -137,29 +179,37 @@ def gaze_curves(curves: dict) -> tuple[dict, dict]:
 
 
 def put_take(scene, board, take, name: str, gaze: str = "rotation") -> None:
-    """Put a baked take (its layer-combined curves) on ``board`` and fit ``scene``'s frame range
-    and rate to it. With ``gaze="target"`` the eyes aim at a ``Gaze`` bone keyed from the take's
-    eye angles (the MHX rig's mode) instead of turning by them. Raises ValueError for a take
-    without curves or an unknown gaze mode."""
+    """Put a baked take on ``board`` — its capture on the capture track, each offset layer on
+    the edit action or a layer track (:func:`put_layers`) — and fit ``scene``'s frame range and
+    rate to it. With ``gaze="target"`` the eyes aim at a ``Gaze`` bone keyed from the take's eye
+    angles (layers included; the MHX rig's mode) instead of turning by them. The take's start
+    timecode, if it has one, is kept on the scene (``facecast_timecode``,
+    ``facecast_timecode_fps``). Raises ValueError for a take without curves or an unknown gaze
+    mode."""
     from facecast.anim.edit import combined_curves
+    from facecast.anim.store import curves_from_set
 
     if take.curves is None:
         raise ValueError(f"{name}: the take has no curves yet: run facecast bake first")
     if gaze not in ("rotation", "target"):
         raise ValueError(f"gaze must be rotation or target, not {gaze!r}")
-    curves = combined_curves(take)
+    curves = curves_from_set(take.curves)
     targets = board_targets(board)
     if gaze == "target":
         from . import character
 
         character.add_gaze_target(board)
-        extra, extra_targets = gaze_curves(curves)
+        extra, extra_targets = gaze_curves(combined_curves(take))
         curves = {**curves, **extra}
         targets = {**targets, **extra_targets}
-    load_take(board, curves, targets, name)
+    _, edit = load_take(board, curves, targets, name)
+    put_layers(board, take, targets, name, edit)
     scene.frame_start = 0
     scene.frame_end = int(max((c.x[-1] for c in curves.values() if len(c)), default=1))
     scene.render.fps = round(take.curves.fps)
+    if take.timecode is not None:
+        scene["facecast_timecode"] = take.timecode["start"]
+        scene["facecast_timecode_fps"] = take.timecode["fps"]
 
 
 def key_shapes_directly(body, frames, values, names, take_name: str = "take") -> int:

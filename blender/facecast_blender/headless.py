@@ -1,13 +1,14 @@
 """Headless jobs for ``facecast blend`` and ``facecast render`` (run under the bpy wheel).
 
 ``python -m facecast_blender.headless`` reads a JSON job on stdin — ``{"take", "blend",
-"render", "frames_dir", "still", "stills", "engine", "size", "side_video", "assets", "direct",
-"gaze"}`` — builds the character with its face board, puts the take on it (capture layer + edit
-layer) and writes the ``.blend``, the video, a PNG sequence and/or stills. With ``direct`` the
-face shapes are keyed from the take's tracker weights instead of being driven by the board (head
-and eyes still follow the board); ``gaze`` is ``rotation`` or ``target``. While rendering it
-prints a progress line per frame (``facecast.blenderjob.PROGRESS``); at the end one JSON line
-with what it wrote, or one line ``error: …`` and exits 1.
+"export", "render", "frames_dir", "still", "stills", "engine", "size", "side_video", "assets",
+"direct", "gaze"}`` — builds the character with its face board, puts the take on it (capture
+layer + edit layers) and writes the ``.blend``, an FBX or USD file (:mod:`.interchange`), the
+video, a PNG sequence and/or stills. With ``direct`` the face shapes are keyed from the take's
+tracker weights instead of being driven by the board (head and eyes still follow the board);
+``gaze`` is ``rotation`` or ``target``. While rendering it prints a progress line per frame
+(``facecast.blenderjob.PROGRESS``); at the end one JSON line with what it wrote, or one line
+``error: …`` and exits 1.
 """
 
 from __future__ import annotations
@@ -62,6 +63,10 @@ def run(job: dict) -> dict:
         bpy.ops.wm.save_as_mainfile(filepath=str(part), check_existing=False, compress=True)
         part.replace(path)
         out["blend"] = str(path)
+    if job.get("export"):  # FBX or USD (the scene's drivers baked to keys first)
+        from . import interchange
+
+        out.update(interchange.export(scene, body, arm, job["export"], take.timecode))
     if job.get("render"):
         t = time.perf_counter()
         video = render.render_video(

@@ -157,6 +157,36 @@ out["punch_in"] = {
 mark("live_stop")
 assert bpy.ops.facecast.live_stop() == {"FINISHED"}
 
+mark("resolve keeps the edit layers")
+from facecast.anim import edit  # noqa: E402
+
+edited = edit.insert_key(load_take(take_path), "PJaw.z", 50, 0.2, falloff=6)
+edited = edit.insert_key(edit.add_layer(edited, "brows"), "PBrows.z", 60, -0.1, layer="brows")
+edit.History(take_path).apply(edited)
+s.mapping = "auto"
+assert bpy.ops.facecast.resolve() == {"FINISHED"}
+resolved = load_take(take_path)
+tracks = {t.name: t for t in adt.nla_tracks}
+brows_track = tracks.get("facecast layer brows")
+scene.frame_set(50)
+out["resolve"] = {
+    "mapping": resolved.curves.meta["mapping"],
+    "layers_same": edit.layers(resolved) == edit.layers(edited),
+    "tracks": sorted(tracks),
+    "brows_keys": sum(
+        len(fc.keyframe_points)
+        for fc in bridge.fcurves_for_action(board, brows_track.strips[0].action)
+    )
+    if brows_track
+    else 0,
+    "edit_paths": sorted(fc.data_path for fc in bridge.fcurves_for_action(board, adt.action)),
+    "jaw_at_50": board.pose.bones["PJaw"].location[2],
+    "core_jaw_at_50": float(combined_curves(resolved)["PJaw.z"].evaluate(np.array([50.0]))[0]),
+}
+edit.History(take_path).undo()
+out["resolve"]["undone_mapping"] = load_take(take_path).curves.meta["mapping"]
+s.mapping = "paper"
+
 mark("allow list and a failing receiver")
 s.allow = "127.0.0.2"  # the sender below is 127.0.0.1: refused and counted
 assert bpy.ops.facecast.live_start() == {"FINISHED"}

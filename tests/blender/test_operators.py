@@ -30,6 +30,13 @@ def test_capture_edit_store_and_render_through_the_operators(blender, assets, tm
     assert out["punch_in"]["same_path"] and changed
     assert min(changed) >= 40 - 4 and max(changed) <= 80 + 4  # the range and its blends only
     assert out["punch_in"]["brows_unchanged"]  # region "mouth" only
+    # re-solve with another mapping keeps the edit layers, shown apart on the board, undoable
+    r = out["resolve"]
+    assert r["mapping"] == "auto" and r["layers_same"]
+    assert "facecast capture" in r["tracks"] and "facecast layer brows" in r["tracks"]
+    assert r["brows_keys"] == 1 and 'pose.bones["PJaw"].location' in r["edit_paths"]
+    assert r["jaw_at_50"] == pytest.approx(r["core_jaw_at_50"], abs=1e-4)
+    assert r["undone_mapping"] != "auto"
     assert out["render"]["size"] > 1000
     # the live panel's allow list refuses other senders, and a receiver failure is shown
     assert out["allow"]["errors"] == 20 and out["allow"]["status"] == "live"

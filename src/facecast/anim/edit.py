@@ -14,6 +14,7 @@ head (:data:`REGIONS`).
 
 from __future__ import annotations
 
+import difflib
 import os
 import shutil
 from collections.abc import Iterable, Mapping
@@ -24,7 +25,7 @@ import numpy as np
 from facecast.anim.curves import BEZIER, LINEAR, Curve
 from facecast.anim.insert import insert_curves
 from facecast.anim.store import curves_from_set, sample, set_from_curves
-from facecast.checks import finite
+from facecast.checks import finite, positive
 from facecast.errors import TakeError
 from facecast.takes import Take, load_take
 from facecast.takes.curveset import CurveSet
@@ -32,17 +33,22 @@ from facecast.takes.curveset import CurveSet
 __all__ = [
     "REGIONS",
     "History",
+    "active_layers",
     "add_layer",
     "bake_down",
+    "channel_limits",
+    "check_value",
     "combined_curves",
     "delete_key",
     "insert_key",
+    "layer_curves",
     "layers",
     "move_key",
     "punch_in",
     "region_channels",
     "set_layer_flag",
     "set_pose",
+    "unknown_channel",
 ]
 
 REGIONS = {
@@ -86,6 +92,16 @@ def _layer_curve(keys: list[list[float]]) -> Curve:
     return Curve(x, y, np.full(len(x), BEZIER, np.int8))
 
 
+def layer_curves(layer: dict) -> dict[str, Curve]:
+    """``{channel: offset Curve}`` of one layer (its keys, auto-clamped Bézier)."""
+    return {ch: _layer_curve(ks) for ch, ks in layer.get("keys", {}).items() if ks}
+
+
+def active_layers(take: Take) -> list[dict]:
+    """The layers that count: the soloed ones if any is, else every one not muted."""
+    return _active(layers(take))
+
+
 def _active(lays: list[dict]) -> list[dict]:
     solo = [lay for lay in lays if lay.get("solo")]
     return solo if solo else [lay for lay in lays if not lay.get("mute")]
@@ -112,13 +128,51 @@ def combined_curves(take: Take) -> dict[str, Curve]:
     return out
 
 
+def unknown_channel(channel: str, channels: Iterable[str]) -> TakeError:
+    """The error for a channel name that is not one of ``channels``: the closest names first,
+    then every valid one."""
+    channels = list(channels)
+    close = difflib.get_close_matches(channel, channels, n=3, cutoff=0.4)
+    close += [c for c in channels if channel.lower() in c.lower() and c not in close][:3]
+    hint = f"did you mean {' or '.join(close)}? " if close else ""
+    return TakeError(f"unknown rig channel {channel!r} ({hint}channels: {', '.join(channels)})")
+
+
+def channel_limits(take: Take) -> dict[str, tuple[float, float]]:
+    """``{channel: (min, max)}`` of the take's rig (the control's range; ±inf where unbounded);
+    empty when the take's rig cannot be loaded (a rig file that has moved)."""
+    from facecast.errors import FacecastError
+    from facecast.rig import load_rig
+
+    try:
+        rig = load_rig(take.curves.meta.get("rig", "mhx-panel"))
+    except FacecastError:
+        return {}
+    lo, hi = rig.limits
+    return {c: (float(a), float(b)) for c, a, b in zip(rig.channels, lo, hi, strict=True)}
+
+
+def _last_frame(take: Take) -> float:
+    return float(take.curves.x.max()) if take.curves.keys else 0.0
+
+
 def _check(take: Take, channel: str, frame: float) -> None:
     _need_curves(take)
     if channel not in take.curves.channels:
-        raise TakeError(f"unknown rig channel {channel!r}")
-    last = float(take.curves.x.max()) if take.curves.keys else 0.0
+        raise unknown_channel(channel, take.curves.channels)
+    last = _last_frame(take)
     if not 0 <= frame <= last:  # NaN fails this too
         raise TakeError(f"frame {frame:g} is outside the take (0 to {last:g})")
+
+
+def check_value(take: Take, channel: str, value: float, what: str = "--value") -> float:
+    """``value`` if it is finite and within ``channel``'s range on the take's rig, else a
+    TakeError naming the channel and its range."""
+    finite(value, f"the value of {channel} ({what})", TakeError)
+    lo, hi = channel_limits(take).get(channel, (-np.inf, np.inf))
+    if not lo <= value <= hi:
+        raise TakeError(f"{channel} = {value:g} is outside its range {lo:g} to {hi:g} ({what})")
+    return float(value)
 
 
 def _layer_index(lays: list[dict], name: str | None, create: bool = True) -> int:
@@ -150,19 +204,56 @@ def set_layer_flag(take: Take, name: str, flag: str, value: bool) -> Take:
 
 
 def insert_key(
-    take: Take, channel: str, frame: float, value: float, layer: str | None = None
+    take: Take,
+    channel: str,
+    frame: float,
+    value: float,
+    layer: str | None = None,
+    falloff: float | None = None,
+    until: float | None = None,
 ) -> Take:
     """Make ``channel`` equal ``value`` at ``frame`` by a key on an offset layer (created if need
-    be); the capture stays as it was."""
+    be); the capture stays as it was.
+
+    Without ``falloff`` the layer key is the additive kind: a layer's offset curve runs through
+    its keys and holds its end values, so a first key shifts the whole take. A **local fix**
+    gives ``falloff`` (frames): the offset fades to 0 over that many frames on each side (zero
+    keys at ``frame - falloff`` and at ``until + falloff``, unless the layer has a key there);
+    with ``until`` the same offset is held from ``frame`` to ``until`` (falloff 1 by default).
+
+    Raises
+    ------
+    TakeError
+        An unknown channel (the valid ones listed), a frame outside the take, a value that is not
+        finite or outside the control's range, a falloff that is not positive.
+    """
     _check(take, channel, frame)
-    finite(value, f"the value of {channel} (--value)", TakeError)
+    check_value(take, channel, value)
+    if until is not None:
+        _check(take, channel, until)
+        if until < frame:
+            raise TakeError(f"--until {until:g} is before --frame {frame:g}")
+        falloff = 1.0 if falloff is None else falloff
+    if falloff is not None:
+        positive(falloff, "--falloff", TakeError)
     lays = layers(take)
     i = _layer_index(lays, layer)
-    current = float(combined_curves(take)[channel].evaluate(np.array([frame]))[0])
     keys = dict(lays[i]["keys"])
-    own = _layer_curve(keys[channel]).evaluate(np.array([frame]))[0] if keys.get(channel) else 0.0
-    offset = float(own + value - current)
-    keys[channel] = [k for k in keys.get(channel, []) if k[0] != frame] + [[float(frame), offset]]
+    own_curve = _layer_curve(keys[channel]) if keys.get(channel) else None
+    ends = [float(frame)] if until is None else [float(frame), float(until)]
+    at = np.array([ends[0]])
+    current = float(combined_curves(take)[channel].evaluate(at)[0])
+    own = float(own_curve.evaluate(at)[0]) if own_curve is not None else 0.0
+    offset = own + value - current
+    new = {x: offset for x in ends}
+    if falloff is not None:
+        last = _last_frame(take)
+        have = {k[0] for k in keys.get(channel, [])}
+        for x in (ends[0] - falloff, ends[-1] + falloff):
+            if 0 <= x <= last and x not in have:
+                new[float(x)] = 0.0
+    keys[channel] = [k for k in keys.get(channel, []) if k[0] not in new]
+    keys[channel] += [[x, float(v)] for x, v in sorted(new.items())]
     lays[i] = {**lays[i], "keys": keys}
     return _with_layers(take, lays)
 
@@ -213,7 +304,9 @@ def set_pose(
         names = region_channels(take.curves.channels, region)
         cur = combined_curves(take)
         values = sample(cur, np.array([from_frame]), names)[0]
-        pose = dict(zip(names, values.tolist(), strict=True))
+        limits = channel_limits(take)
+        pose = {n: float(np.clip(v, *limits.get(n, (-np.inf, np.inf))))
+                for n, v in zip(names, values.tolist(), strict=True)}  # fmt: skip
     elif region is not None:
         allowed = set(region_channels(take.curves.channels, region))
         pose = {k: v for k, v in pose.items() if k in allowed}

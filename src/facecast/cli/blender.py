@@ -3,19 +3,13 @@
 from __future__ import annotations
 
 import re
+import tempfile
+from contextlib import contextmanager
 from pathlib import Path
 
 import typer
-from rich.progress import (
-    BarColumn,
-    MofNCompleteColumn,
-    Progress,
-    TextColumn,
-    TimeElapsedColumn,
-    TimeRemainingColumn,
-)
 
-from facecast.cli import plain
+from facecast.cli import emit, json_option, progress_bar, quiet_option
 from facecast.errors import FacecastError
 
 DIRECT_HELP = (
@@ -42,10 +36,19 @@ def register(app: typer.Typer) -> None:
     app.command("render")(render)
 
 
-def _take(take: Path) -> str:
+@contextmanager
+def _take(take: Path):
+    """The path of a baked take for the job: the take itself, or a temporary one baked in memory
+    from any other frame file (``facecast.anim.ops.baked_take``)."""
     if not take.exists():
         raise FacecastError("no such take", file=str(take))
-    return str(take.resolve())
+    if take.suffix.lower() in (".fctake", ".journal"):
+        yield str(take.resolve())
+        return
+    from facecast.anim.ops import baked_take
+
+    with tempfile.TemporaryDirectory() as tmp:
+        yield str(baked_take(take).save(Path(tmp) / f"{take.stem}.fctake"))
 
 
 def blend(
@@ -54,16 +57,18 @@ def blend(
     assets: str = typer.Option(None, "--assets", help="MakeHuman data folder or packed .npz."),
     direct: bool = typer.Option(False, "--direct", help=DIRECT_HELP),
     gaze: str = typer.Option("rotation", "--gaze", help=GAZE_HELP),
+    as_json: bool = json_option(),
 ) -> None:
     """Write a Blender scene: the character, its face board and the take as its action."""
     if output.suffix != ".blend":
         raise FacecastError("the output must end in .blend", file=str(output))
     from facecast.blenderjob import run_job
 
-    job = {"take": _take(take), "blend": str(output.resolve()), "assets": assets, "direct": direct,
-           "gaze": _gaze(gaze)}  # fmt: skip
-    r = run_job(job)
-    plain(stderr=True).print(f"{r['frames']} frames at {r['fps']} fps -> {r['blend']}")
+    with _take(take) as path:
+        job = {"take": path, "blend": str(output.resolve()), "assets": assets, "direct": direct,
+               "gaze": _gaze(gaze)}  # fmt: skip
+        r = run_job(job)
+    emit(as_json, r, f"{r['frames']} frames at {r['fps']} fps -> {r['blend']}")
 
 
 def render(
@@ -82,6 +87,8 @@ def render(
     assets: str = typer.Option(None, "--assets", help="MakeHuman data folder or packed .npz."),
     direct: bool = typer.Option(False, "--direct", help=DIRECT_HELP),
     gaze: str = typer.Option("rotation", "--gaze", help=GAZE_HELP),
+    as_json: bool = json_option(),
+    quiet: bool = quiet_option(),
 ) -> None:
     """Render the take on the character to a video (frames by Blender, encoded by ffmpeg)."""
     m = re.fullmatch(r"(\d+)x(\d+)", size)
@@ -99,7 +106,6 @@ def render(
     from facecast.blenderjob import run_job
 
     job = {
-        "take": _take(take),
         ("frames_dir" if sequence else "render"): str(output.resolve()),
         "engine": engine,
         "size": [int(m[1]), int(m[2])],
@@ -108,16 +114,12 @@ def render(
         "direct": direct,
         "gaze": _gaze(gaze),
     }
-    con = plain(stderr=True)
-    with Progress(
-        TextColumn("rendering"), BarColumn(), MofNCompleteColumn(), TextColumn("frames"),
-        TimeElapsedColumn(), TextColumn("left"), TimeRemainingColumn(), console=con,
-        transient=True,
-    ) as bar:  # fmt: skip
-        task = bar.add_task("render", total=None)
-        r = run_job(job, progress=lambda done, total: bar.update(task, completed=done, total=total))
+    with progress_bar("rendering", "frames", quiet or as_json) as update, _take(take) as path:
+        r = run_job({**job, "take": path}, progress=update)
     fps = r["frames"] / r["render_s"] if r["render_s"] else 0.0
-    con.print(
+    emit(
+        as_json,
+        {**r, "frames_per_second": fps},
         f"{r['frames']} frames ({engine}, {size}) in {r['render_s']:.1f} s ({fps:.1f} frames/s) "
-        f"-> {r.get('video') or r['frames_dir']}"
+        f"-> {r.get('video') or r['frames_dir']}",
     )

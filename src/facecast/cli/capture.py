@@ -14,7 +14,7 @@ import typer
 from rich.live import Live
 from rich.table import Table
 
-from facecast.cli import plain
+from facecast.cli import emit, json_option, plain
 from facecast.errors import FacecastError
 from facecast.sources.registry import SOURCES
 from facecast.sources.send import PROTOCOLS
@@ -22,6 +22,7 @@ from facecast.sources.transport import Receiver
 
 SOURCE_HELP = "Source: " + ", ".join([*SOURCES, "mediapipe"])
 PROTOCOL_HELP = "Protocol: " + ", ".join(PROTOCOLS)
+JSON = json_option()
 
 
 def register(app: typer.Typer) -> None:
@@ -184,6 +185,7 @@ def record_cmd(
         None, help="mediapipe only: another face_landmarker.task (default: the installed one)."
     ),
     force: bool = typer.Option(False, "--force", help="Replace an existing take file."),
+    as_json: bool = JSON,
 ) -> None:
     """Record every received frame into a take until --duration, --frames, Ctrl-C or SIGTERM
     (journaled: a crash loses at most ~0.5 s; Ctrl-C and SIGTERM write the take)."""
@@ -207,13 +209,18 @@ def record_cmd(
         )  # fmt: skip
     s = result.stats
     kernel = "" if s["kernel_drops"] is None else f" (+{s['kernel_drops']} in the kernel)"
-    err.print(
+    summary = {"take": str(result.path), "frames": result.frames,
+               "schema": result.take.frames.schema.id, "stopped_by": stop.signal,
+               "other_schema": result.other_schema, "stats": dict(s)}  # fmt: skip
+    emit(
+        as_json,
+        summary,
         (f"stopped by {stop.signal}: " if stop.signal else "")
         + f"{result.frames} frames ({result.take.frames.schema.id}), {s['decode_errors']} decode "
         f"errors, {s['drops']} drops{kernel}, {s['rejected']} rejected, {s['ignored']} from "
         f"other senders, {s['time_fallbacks']} times from arrival"
         + (f", {result.other_schema} of another schema left out" if result.other_schema else "")
-        + f" -> {result.path}"
+        + f" -> {result.path}",
     )
 
 
@@ -229,6 +236,7 @@ def send(
     ),
     mode: str = typer.Option("server", help="faceshift only: server (as Studio) or client."),
     speed: float = typer.Option(1.0, help="With --rate real: play this many times faster."),
+    as_json: bool = JSON,
 ) -> None:
     """Stream frames to a receiver in a tracker protocol (the demo's tracker, a test peer)."""
     from facecast.sources import read_frames
@@ -236,7 +244,8 @@ def send(
 
     batch = read_frames(input)
     result = send_frames(batch, protocol, port, host, rate, mode, speed=speed)
-    plain(stderr=True).print(f"sent {result.frames} frames as {protocol} in {result.seconds:.2f} s")
+    emit(as_json, {"frames": result.frames, "protocol": protocol, "seconds": result.seconds},
+         f"sent {result.frames} frames as {protocol} in {result.seconds:.2f} s")  # fmt: skip
 
 
 def export(
@@ -249,30 +258,36 @@ def export(
     fps: float = typer.Option(
         None, "--fps", help="With --sampled: frame rate (default the take's)."
     ),
+    as_json: bool = JSON,
 ) -> None:
     """Export a take: OUT.glb, OUT.bvh, OUT.json, OUT.csv (Live Link Face take CSV), or a CSV of
     the raw stream (--raw) or of the rig curves at every frame (--sampled)."""
+    from facecast.anim.ops import baked_take, sampled_table
     from facecast.export import export_take
     from facecast.export.rawcsv import write_raw_csv
     from facecast.sources.files import import_take
 
     if raw and sampled:
         raise FacecastError("choose --raw (the raw stream) or --sampled (the rig curves), not both")
-    t = import_take(take)
+    t = import_take(take) if raw else baked_take(take)
+    kind = "raw" if raw else "sampled" if sampled else output.suffix.lower().lstrip(".")
+    rows = len(t)
     if not raw and not sampled:
         path = export_take(t, output)
-        msg = f"{len(t)} frames -> {path}"
+        rows = len(sampled_table(t)[1]) if t.curves is not None else len(t)
+        msg = f"{rows} {'frames' if t.curves is not None else 'raw frames'} -> {path}"
     elif raw:
         path = write_raw_csv(t, output)
         msg = f"{len(t)} frames ({t.frames.schema.id}) -> {path}"
     else:
-        from facecast.anim.ops import sampled_table
         from facecast.export.tablecsv import write_csv_table
 
         cols, table = sampled_table(t, fps)
         path = write_csv_table(output, cols, table, ["%d", "%.6f"] + ["%.9g"] * (len(cols) - 2))
+        rows = len(table)
         msg = f"{len(table)} frames x {len(cols) - 2} rig channels -> {path}"
-    plain(stderr=True).print(msg)
+    emit(as_json, {"output": str(path), "format": kind, "frames": rows,
+                   "timecode": t.timecode}, msg)  # fmt: skip
 
 
 def _video_source(video: str | None, camera: int | None) -> str | int:

@@ -9,6 +9,7 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
+from facecast.cli import progress_bar, quiet_option
 from facecast.demo.run import run_demo
 from facecast.retarget.mapping import DEFAULT_MAPPING
 
@@ -23,15 +24,27 @@ def _q(text: object) -> str:
     return escape(str(text))
 
 
+#: the demo's steps, for its progress bar
+STEPS = 7
+
+
 def demo(
     out: Path = typer.Option(Path("out/demo"), "--out", help="Folder for the demo's outputs."),
+    quiet: bool = quiet_option(),
 ) -> None:
     """Run the pipeline on built-in material: a six-emotion performance (EMFACS prototypes as
     ARKit weights) streamed over loopback, recorded and retargeted onto the face board, the
     paper mapping's measured error next to the solved one, and a simulated study analysed with
     the paper's evaluation method."""
-    report = run_demo(out)
     con = Console()
+    with progress_bar("demo", "steps", quiet, console=con) as step:
+        step(0, STEPS)
+        _run(con, out, step)
+
+
+def _run(con: Console, out: Path, step) -> None:
+    report = run_demo(out)
+    step(1)
     table = Table(
         title=f"six-emotion performance on the mhx-panel face board ({DEFAULT_MAPPING} mapping)"
     )
@@ -66,9 +79,11 @@ def demo(
     if a["glb"] is not None:
         con.print(f"exported as glTF (face mesh, morph targets, animation): {_q(a['glb'])}")
     _mapping_errors(con)
+    step(2)
     from facecast.demo.study import run_study_demo
 
     study = run_study_demo(out / "study")
+    step(3)
     con.print(
         f"\n[bold]evaluation[/bold] (the paper's method on a [yellow]simulated[/yellow] study: "
         f"{study.respondents} respondents, {study.complete} complete; not real data)"
@@ -77,10 +92,11 @@ def demo(
         con.print(f"  J({pair}) mean {mean:.3f}  [{low:.3f}, {high:.3f}]")
     con.print(f"survey for LimeSurvey: {_q(study.survey)}")
     con.print(f"report:                {_q(study.report)}")
-    _blender(con, Path(a["simplified"]), out)
+    _blender(con, Path(a["simplified"]), out, step)
+    step(STEPS)
 
 
-def _blender(con: Console, take: Path, out: Path) -> None:
+def _blender(con: Console, take: Path, out: Path, step) -> None:
     """The take in Blender: a .blend and a rendered video, through the bpy wheel."""
     from facecast.blenderjob import run_job
     from facecast.errors import FacecastError
@@ -103,6 +119,7 @@ def _blender(con: Console, take: Path, out: Path) -> None:
         f"take -> {_q(r['blend'])}\nrendered with Workbench at 320×240, {r['frames']} frames in "
         f"{r['render_s']:.0f} s -> {_q(r['video'])}"
     )
+    step(4)
     direct = run_job(
         {
             "take": str(take.resolve()),
@@ -116,10 +133,11 @@ def _blender(con: Console, take: Path, out: Path) -> None:
         f"rendered --direct (the tracker's weights on the shapes, no mapping or rig) in "
         f"{direct['render_s']:.0f} s -> {_q(direct['video'])}"
     )
-    _judge(con, take, Path(r["video"]), Path(direct["video"]))
+    step(5)
+    _judge(con, take, Path(r["video"]), Path(direct["video"]), step)
 
 
-def _judge(con: Console, take: Path, rig_video: Path, direct_video: Path) -> None:
+def _judge(con: Console, take: Path, rig_video: Path, direct_video: Path, step) -> None:
     """Re-track both renders with MediaPipe and say what the rig and the mapping cost."""
     from facecast.cli.evaluation import print_retrack
     from facecast.errors import FacecastError
@@ -127,6 +145,7 @@ def _judge(con: Console, take: Path, rig_video: Path, direct_video: Path) -> Non
 
     try:
         rig = retrack(rig_video, take)
+        step(6)
         direct = retrack(direct_video, take)
     except FacecastError as e:  # no MediaPipe here: everything else still ran
         con.print(f"\n[yellow]judge skipped[/yellow]: {_q(e)}")

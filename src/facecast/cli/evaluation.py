@@ -11,7 +11,7 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from facecast.cli import plain
+from facecast.cli import json_option, plain, progress_bar, quiet_option
 from facecast.errors import FacecastError
 from facecast.evaluation.design import load_design, paper_design
 from facecast.evaluation.io import read_responses
@@ -104,11 +104,18 @@ def tables_cmd(
     responses: Path = typer.Argument(..., help="Study file, LimeSurvey export or long CSV."),
     design: Path = typer.Option(None, "--design", "-d", help="Design (needed for CSV responses)."),
     raw: bool = typer.Option(False, help="Show raw counts instead of normalised tables."),
+    as_json: bool = json_option("the tables"),
 ) -> None:
     """Print the contingency tables (Table 2 style) per intended emotion and video type."""
     study = read_responses(responses, design)
     tables = build_tables(study)
     d = study.design
+    if as_json:  # {"emotions", "levels", "tables": {type: {intended: [[...] per rated emotion]}}}
+        out = {"emotions": list(d.emotion_names), "levels": list(d.levels), "raw": raw, "tables": {
+            kind: {e: np.asarray(tables.table(kind, e, raw=raw and kind != IDEAL)).tolist()
+                   for e in d.emotion_names} for kind in [*d.types, IDEAL]}}  # fmt: skip
+        typer.echo(json.dumps(out, indent=1))
+        return
     con = plain()
     for emotion in d.emotion_names:
         for kind in [*d.types, IDEAL]:
@@ -126,14 +133,42 @@ def tables_cmd(
 
 @eval_app.command("jaccard")
 def jaccard_cmd(
-    a: Path = typer.Argument(..., help="First table (CSV, numbers only or with labels)."),
-    b: Path = typer.Argument(..., help="Second table, same shape."),
+    a: Path = typer.Argument(
+        ..., help="First table (CSV, numbers only or with labels), or a report_tables.csv."
+    ),
+    b: Path = typer.Argument(None, help="Second table, same shape (default: A again)."),
+    types: str = typer.Option(
+        None, "--types", help="With report_tables.csv: the two video types, e.g. rendered,live."
+    ),
+    as_json: bool = json_option("J (per intended emotion with --types)"),
 ) -> None:
-    """Generalised Jaccard J = Σmin/Σmax of two tables, to 6 decimals."""
+    """Generalised Jaccard J = Σmin/Σmax of two tables, to 6 decimals. With the long
+    ``report_tables.csv`` that ``eval report`` writes, J of two video types' normalised tables
+    per intended emotion, and their mean."""
+    from facecast.evaluation.tablefile import is_long_tables, read_long_tables
+
+    b = b or a
+    if is_long_tables(a) or is_long_tables(b):
+        if not types or types.count(",") != 1:
+            raise FacecastError("a report_tables.csv needs --types TYPE_A,TYPE_B", file=str(a))
+        ta, tb = (s.strip() for s in types.split(","))
+        x, y = read_long_tables(a, ta), read_long_tables(b, tb)
+        per = {e: float(jaccard(x[e], y[e])) for e in x if e in y}
+        if not per:
+            raise FacecastError(f"no intended emotion in common between {ta} and {tb}", file=str(b))
+        mean = float(np.mean(list(per.values())))
+        if as_json:
+            typer.echo(json.dumps({"types": [ta, tb], "per_emotion": per, "mean": mean}))
+        else:
+            for e, v in per.items():
+                typer.echo(f"{e}\t{v:.6f}")
+            typer.echo(f"mean\t{mean:.6f}")
+        return
     x, y = read_table_csv(a), read_table_csv(b)
     if x.shape != y.shape:
         raise FacecastError(f"tables differ in shape: {x.shape} and {y.shape}", file=str(b))
-    typer.echo(f"{float(jaccard(x, y)):.6f}")
+    j = float(jaccard(x, y))
+    typer.echo(json.dumps({"J": j}) if as_json else f"{j:.6f}")
 
 
 @eval_app.command("report")
@@ -199,13 +234,16 @@ def retrack_cmd(
         None, "--model", help="Another face_landmarker.task (default: the installed one)."
     ),
     as_json: bool = typer.Option(False, "--json", help="The full report as JSON on stdout."),
+    quiet: bool = quiet_option(),
 ) -> None:
     """Judge a rendered take: track every frame with MediaPipe and compare with the take that
     drove it (faces detected, per-channel r and error, emotions recognised, a virtual
     respondent's Jaccard — a tracker's reading, not people's)."""
     from facecast.evaluation.retrack import retrack
 
-    report = retrack(video, reference, model=model, labels=labels, start=start)
+    with progress_bar("re-tracking", "frames", quiet or as_json) as update:
+        report = retrack(video, reference, model=model, labels=labels, start=start,
+                         progress=update)  # fmt: skip
     if as_json:
         print(json.dumps(report.as_dict(), indent=1))
         return

@@ -8,7 +8,7 @@ from pathlib import Path
 import typer
 from rich.table import Table
 
-from facecast.cli import plain
+from facecast.cli import emit, json_option, plain
 
 gesticon_app = typer.Typer(
     help="The Gesticon: a library of classified animation clips.", no_args_is_help=True
@@ -50,7 +50,7 @@ def _print(clips, as_json: bool) -> None:
 
 @gesticon_app.command("add")
 def add(
-    take: Path = typer.Argument(..., help="Baked take (.fctake)."),
+    take: Path = typer.Argument(..., help="Baked take (.fctake), or any frame file."),
     name: str = typer.Option(..., "--name"),
     category: str = typer.Option("other", "--category"),
     emotion: str = typer.Option(None, "--emotion"),
@@ -59,15 +59,15 @@ def add(
     notes: str = typer.Option(None, "--notes"),
     no_raw: bool = typer.Option(False, "--no-raw", help="Store the curves only."),
     db: str = DB,
+    as_json: bool = json_option("the stored clip's record"),
 ) -> None:
     """Store a baked take as a classified clip."""
-    from facecast.takes import load_take
+    from facecast.anim.ops import baked_take
 
-    t = load_take(take)
-    cid = _lib(db, create=True).add(
-        t, name, category, emotion, tag or [], performer, notes, not no_raw
-    )
-    typer.echo(f"added clip {cid}: {name}")
+    t = baked_take(take)  # a take, or any frame file baked in memory with the default mapping
+    lib = _lib(db, create=True)
+    cid = lib.add(t, name, category, emotion, tag or [], performer, notes, not no_raw)
+    emit(as_json, lib.get(cid).to_dict(), f"added clip {cid}: {name}")
 
 
 @gesticon_app.command("list")
@@ -98,9 +98,19 @@ def show(
     c = _lib(db).get(clip)
     if as_json:
         typer.echo(json.dumps(c.to_dict(), indent=1))
-    else:
-        for k, v in c.to_dict().items():
-            typer.echo(f"{k}: {v}")
+        return
+    t = Table(title=f"clip {c.id}", show_header=False)
+    t.add_column("field", style="bold")
+    t.add_column("value")
+    for k, v in c.to_dict().items():
+        if isinstance(v, (list, tuple)):
+            v = ", ".join(map(str, v))
+        elif isinstance(v, dict):
+            v = ", ".join(f"{a}={b}" for a, b in v.items())
+        elif isinstance(v, float):
+            v = f"{v:.6g}"
+        t.add_row(k, "" if v is None else str(v))
+    plain().print(t)
 
 
 @gesticon_app.command("insert")
@@ -115,13 +125,17 @@ def insert_(
     db: str = DB,
 ) -> None:
     """Insert a clip into a take at a frame, blending its boundaries."""
+    from facecast.anim.edit import History
     from facecast.anim.insert import insert_curves
-    from facecast.takes import load_take
+    from facecast.anim.ops import baked_take
+    from facecast.sources.files import take_output
 
-    target = load_take(take)
+    target = baked_take(take)  # a take, or any frame file (its take is written beside it)
     out = insert_curves(target, _lib(db).take(clip), frame, blend)
-    out.save(output or take)
-    typer.echo(f"inserted clip {clip} at frame {frame} -> {output or take}")
+    if output is None and take.suffix.lower() != ".fctake":
+        output = take_output(take)
+    path = History(output or take).apply(out)  # undoable (edit undo)
+    typer.echo(f"inserted clip {clip} at frame {frame} -> {path}")
 
 
 @gesticon_app.command("export")

@@ -8,7 +8,7 @@ from pathlib import Path
 import typer
 from rich.table import Table
 
-from facecast.cli import plain
+from facecast.cli import emit, json_option, plain, progress_bar, quiet_option
 from facecast.retarget.describe import describe_mapping
 from facecast.retarget.mapping import DEFAULT_MAPPING, load_mapping
 
@@ -115,19 +115,28 @@ def solve(
     rig: str = typer.Option("mhx-panel", "--rig", help="Rig id or file."),
     log_compression: bool = typer.Option(False, help="Rows for the paper's log compression."),
     ridge: float = typer.Option(1e-3, help="Tikhonov weight keeping rows small."),
+    quiet: bool = quiet_option(),
+    as_json: bool = json_option(),
 ) -> None:
     """Solve a mapping from the geometry of the CC0 face units (bounded least squares per shape)."""
     from facecast.retarget.error import mapping_error
     from facecast.retarget.solve import solve_geometric
 
-    m = solve_geometric(
-        rig=rig, source_schema=source_schema, log_compression=log_compression, ridge=ridge
-    )
+    with progress_bar("solving", "shapes", quiet or as_json) as update:
+        m = solve_geometric(
+            rig=rig,
+            source_schema=source_schema,
+            log_compression=log_compression,
+            ridge=ridge,
+            progress=update,
+        )
     m.save(output)
     o = mapping_error(m).overall
-    plain(stderr=True).print(
+    emit(
+        as_json,
+        {"mapping": str(output), "entries": len(m.entries), "error": o},
         f"{len(m.entries)} entries -> {output}; standard poses: mean {o['mean_mm']:.3f} mm, "
-        f"p95 {o['p95_mm']:.3f} mm, max {o['max_mm']:.2f} mm"
+        f"p95 {o['p95_mm']:.3f} mm, max {o['max_mm']:.2f} mm",
     )
 
 

@@ -8,6 +8,7 @@ import typer
 from rich.console import Console
 from rich.markup import escape
 
+from facecast.cli import emit, json_option
 from facecast.pipeline import retarget_file
 from facecast.retarget.mapping import DEFAULT_MAPPING
 
@@ -29,9 +30,16 @@ def retarget(
         DEFAULT_MAPPING, "--mapping", "-m", help="Mapping preset id or file."
     ),
     rig: str = typer.Option(None, "--rig", help="Rig id or file (default: the mapping's rig)."),
+    as_json: bool = json_option(),
 ) -> None:
     """Retarget tracker frames onto the facial control rig (paper §4)."""
     result = retarget_file(input, output, mapping, rig)
+    if as_json:
+        summary = {"output": str(result.output), "frames": result.frames,
+                   "schema": result.schema, "untracked": result.untracked,
+                   "rig_channels": len(result.rig_frames.channels), "mapping": mapping}  # fmt: skip
+        emit(True, summary, "")
+        return
     out = escape(str(result.output))
     Console(stderr=True, soft_wrap=True).print(
         f"{result.frames} frames ({result.schema}, {result.untracked} untracked) -> "

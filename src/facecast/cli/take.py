@@ -7,7 +7,7 @@ from pathlib import Path
 
 import typer
 
-from facecast.cli import plain
+from facecast.cli import emit, json_option
 from facecast.errors import FacecastError
 
 take_app = typer.Typer(help="Takes from files recorded elsewhere.", no_args_is_help=True)
@@ -27,6 +27,7 @@ def import_(
         None, "--fps", help="Live Link Face take CSV only: its timecode rate (default 60)."
     ),
     force: bool = typer.Option(False, "--force", help="Replace an existing take file."),
+    as_json: bool = json_option(),
 ) -> None:
     """Make a take of a file recorded elsewhere; a Live Link Face take keeps its start timecode,
     which its Live Link Face CSV export continues."""
@@ -39,8 +40,12 @@ def import_(
     take = import_take(file, fps)
     take.save(output)
     code = take.frames.source.get("start_timecode")
-    plain(stderr=True).print(
+    result = {"take": str(output), "frames": len(take), "schema": take.frames.schema.id,
+              "seconds": float(take.frames.time[-1]), "timecode": take.timecode}  # fmt: skip
+    emit(
+        as_json,
+        result,
         f"{len(take)} frames ({take.frames.schema.id}, {take.frames.time[-1]:.2f} s"
         + (f", from timecode {code}" if code else "")
-        + f") -> {output}"
+        + f") -> {output}",
     )

@@ -31,6 +31,7 @@ said so in ``notes``; one that runs past the take's end is not the take that dro
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -357,8 +358,10 @@ def retrack(
     labels: str | os.PathLike | list[Label] | None = None,
     start: float = 0.0,
     max_lag: int = 5,
+    progress: Callable[[int, int | None], None] | None = None,
 ) -> RetrackReport:
-    """Track every frame of ``video`` and compare with the take ``reference`` that drove it.
+    """Track every frame of ``video`` and compare with the take ``reference`` that drove it
+    (``progress(done, total)`` after each tracked frame).
 
     Raises
     ------
@@ -366,16 +369,16 @@ def retrack(
         Missing or unreadable video, take, labels or model (naming the file); a take of another
         length than the video.
     """
+    from facecast.sources.files import import_take
     from facecast.sources.mediapipe import model_info, read_video
-    from facecast.takes import load_take
 
-    take = load_take(reference)
+    take = import_take(reference)  # a take, or any frame file that drove a render
     if isinstance(labels, (str, os.PathLike)):
         labels = read_labels(labels)
     elif labels is None:
         labels = take_labels(take.meta)
     info = model_info(model)
-    observed = read_video(str(video), model)
+    observed = read_video(str(video), model, progress=progress)
     try:
         report = compare(observed, take.frames, start=start, labels=labels, max_lag=max_lag)
     except FacecastError as e:

@@ -89,3 +89,55 @@ def write_table_csv(
     for label, values in zip(rows, table, strict=True):
         w.writerow([label, *(f"{v:.6g}" for v in values)])
     return write_atomic(path, out.getvalue())
+
+
+#: the header of the long tables file ``eval report`` writes (``report_tables.csv``)
+LONG_HEADER = ["type", "intended", "rated", "level", "count", "normalised"]
+
+
+def is_long_tables(path: str | os.PathLike) -> bool:
+    """Whether ``path`` starts with the header of a ``report_tables.csv``."""
+    try:
+        with open(path, encoding="utf-8", errors="replace") as fh:
+            first = fh.readline()
+    except OSError:
+        return False
+    return [c.strip() for c in first.split(",")] == LONG_HEADER
+
+
+def read_long_tables(path: str | os.PathLike, kind: str) -> dict[str, np.ndarray]:
+    """``{intended emotion: (rated emotions, levels) normalised table}`` of video type ``kind``
+    from a ``report_tables.csv``; rows and columns in the order the file lists them.
+
+    Raises
+    ------
+    InputFileError
+        A row that is not six fields, a value that is not a finite non-negative number, or no
+        row of type ``kind`` (the types the file has are named).
+    """
+    shown = os.fspath(path)
+    cells: dict[str, dict[tuple[str, str], float]] = {}
+    rated_order: dict[str, None] = {}
+    level_order: dict[str, None] = {}
+    kinds: dict[str, None] = {}
+    for line, row in list(csv_rows(read_text(path), shown))[1:]:
+        if len(row) != len(LONG_HEADER):
+            raise InputFileError(f"has {len(row)} fields, not 6", file=shown, row=line)
+        t, intended, rated, level, _count, norm = (c.strip() for c in row)
+        kinds[t] = None
+        if t != kind:
+            continue
+        try:
+            v = float(norm)
+        except ValueError:
+            v = math.nan
+        if not (math.isfinite(v) and v >= 0):
+            raise InputFileError(f"{norm!r} is not a number >= 0", file=shown, row=line,
+                                 column="normalised")  # fmt: skip
+        rated_order[rated] = None
+        level_order[level] = None
+        cells.setdefault(intended, {})[(rated, level)] = v
+    if not cells:
+        raise InputFileError(f"no rows of type {kind!r} (types: {', '.join(kinds)})", file=shown)
+    return {e: np.array([[c.get((r, lv), 0.0) for lv in level_order] for r in rated_order])
+            for e, c in cells.items()}  # fmt: skip

@@ -35,6 +35,12 @@ def _json(take, path):
     return write_json(take, path)
 
 
+def _interchange(take, path):
+    from facecast.export.interchange import write_interchange
+
+    return write_interchange(take, path)
+
+
 #: file ending → (description, writer)
 EXPORTERS: dict[str, tuple[str, Callable]] = {
     ".glb": (
@@ -44,6 +50,13 @@ EXPORTERS: dict[str, tuple[str, Callable]] = {
     ".csv": ("Live Link Face take CSV of the raw frames", _csv),
     ".bvh": ("BVH motion of head, jaw and eyes", _bvh),
     ".json": ("JSON: metadata and rig curves", _json),
+    ".fbx": (
+        "FBX (Blender's exporter): character, shape keys, face board, animation",
+        _interchange,
+    ),
+    ".usd": ("USD (Blender's exporter): UsdSkel blend-shape animation, time codes", _interchange),
+    ".usdc": ("USD, binary crate", _interchange),
+    ".usda": ("USD, text", _interchange),
 }
 
 

@@ -1,5 +1,6 @@
-"""A take as JSON: its metadata, the rig curves (keys, interpolation, handles, layers) and, with
-``raw``, the raw frames — for scripts and web tools."""
+"""A take as JSON: its metadata, its start timecode (``{"start", "fps"}`` or null), the rig
+curves (keys, interpolation, handles, layers) and, with ``raw``, the raw frames — for scripts and
+web tools."""
 
 from __future__ import annotations
 
@@ -20,7 +21,8 @@ def write_json(take: Take, path: str | os.PathLike, raw: bool = False) -> Path:
         raise FacecastError("the output folder does not exist", file=str(path))
     if take.curves is None and not raw:
         raise TakeError("the take has no curves yet: run facecast bake first (or export --raw)")
-    data: dict = {"format": "facecast.take-json", "version": 1, "meta": take.meta}
+    data: dict = {"format": "facecast.take-json", "version": 1, "meta": take.meta,
+                  "timecode": take.timecode}  # fmt: skip
     if take.curves is not None:
         cs = take.curves
         data["curves"] = {

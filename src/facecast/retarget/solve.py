@@ -13,6 +13,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from collections.abc import Mapping as MappingType
 
 import numpy as np
@@ -80,8 +81,10 @@ def solve_geometric(
     ridge: float = 1e-3,
     threshold: float = 1e-3,
     mapping_id: str | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> Mapping:
-    """Solve a mapping from the geometry (see module docstring).
+    """Solve a mapping from the geometry (see module docstring); ``progress(done, total)`` is
+    called after each shape's solve.
 
     Parameters
     ----------
@@ -106,9 +109,8 @@ def solve_geometric(
     design, lam, ub = _design(model, rig, ridge)
     a = np.vstack([design, lam * np.eye(2 * nc)])
     arkit_rows: dict[str, np.ndarray] = {}
-    for name in get_schema("arkit52").channels:
-        if name in ("jawLeft", "jawRight"):
-            continue  # the jaw bone carries them (bone_linear)
+    names = [n for n in get_schema("arkit52").channels if n not in ("jawLeft", "jawRight")]
+    for done, name in enumerate(names, 1):  # jawLeft/Right: the jaw bone carries them
         target = model.deltas[model.index[name]].astype(np.float64)
         b = np.concatenate([target, np.zeros(2 * nc)])
         res = lsq_linear(a, b, bounds=(np.zeros(2 * nc), ub), method="bvls", max_iter=500)
@@ -116,6 +118,8 @@ def solve_geometric(
         u[np.abs(u) < threshold] = 0.0
         if np.any(u):
             arkit_rows[name] = u
+        if progress is not None:
+            progress(done, len(names))
     if source_schema == "arkit52":
         rows = arkit_rows
     else:

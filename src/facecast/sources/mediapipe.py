@@ -18,7 +18,7 @@ import hashlib
 import importlib.util
 import os
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from functools import cache
 from pathlib import Path
 
@@ -219,16 +219,22 @@ def video_frames(
     model: str | os.PathLike | None = None,
     max_frames: int | None = None,
     duration: float | None = None,
+    progress: Callable[[int, int | None], None] | None = None,
 ) -> Iterator[Frame]:
     """Frames from a video file (path) or a camera (index), one per video frame; frames without
     a face come out untracked with zero weights. ``max_frames`` / ``duration`` (seconds of video
-    time) stop early."""
+    time) stop early. ``progress(done, total)`` follows each frame (total: the file's frame
+    count, None for a camera)."""
     tracker = Tracker(model)
     cv2 = tracker._cv2
     cap = _open(cv2, video)
     camera = isinstance(video, int)
     fps = cap.get(cv2.CAP_PROP_FPS)
     fps = fps if fps and 0 < fps < 1000 else 30.0
+    count = int(cap.get(cv2.CAP_PROP_FRAME_COUNT) or 0)
+    total = None if camera or count <= 0 else count
+    if max_frames is not None and total is not None:
+        total = min(total, max_frames)
     n = 0
     t0 = time.monotonic()
     last_ms = -1
@@ -248,6 +254,8 @@ def video_frames(
                     schema=tracker.schema.id, weights=weights, source_time=t_s, tracked=tracked
                 )
                 n += 1
+                if progress is not None:
+                    progress(n, total)
     finally:
         cap.release()
 
@@ -257,15 +265,17 @@ def read_video(
     model: str | os.PathLike | None = None,
     max_frames: int | None = None,
     duration: float | None = None,
+    progress: Callable[[int, int | None], None] | None = None,
 ) -> FrameBatch:
-    """All frames of a video as a ``mediapipe52`` FrameBatch.
+    """All frames of a video as a ``mediapipe52`` FrameBatch (``progress`` as for
+    :func:`video_frames`).
 
     Raises
     ------
     FacecastError
         Missing or unreadable video (naming it), a video with no decodable frame, no model.
     """
-    frames = list(video_frames(video, model, max_frames, duration))
+    frames = list(video_frames(video, model, max_frames, duration, progress))
     if not frames:
         shown = f"camera {video}" if isinstance(video, int) else str(video)
         raise FacecastError("no frames could be decoded from the video", file=shown)

@@ -80,6 +80,16 @@ class Take:
         recv = np.zeros(n) if receive_time is None else receive_time
         return Take(frames, frames.time.copy(), recv, dict(meta or {}))
 
+    @property
+    def timecode(self) -> dict[str, Any] | None:
+        """``{"start": "HH:MM:SS:FF[.fff]", "fps": rate}``: the timecode of the take's first
+        frame as its source gave it (a Live Link Face take CSV), or None. Every export that has a
+        place for it keeps it."""
+        start = self.frames.source.get("start_timecode")
+        if not start:
+            return None
+        return {"start": str(start), "fps": float(self.frames.source.get("timecode_fps") or 60.0)}
+
     def with_curves(self, curves: CurveSet | None) -> Take:
         """The same take with other rig curves (the raw frames are never touched)."""
         return Take(self.frames, self.source_time, self.receive_time, dict(self.meta), curves)
@@ -199,4 +209,8 @@ def load_take(path: str | os.PathLike) -> Take:
 
     if magic == JOURNAL_MAGIC:
         return read_journal(path)
-    raise TakeError("not a take file (.fctake) nor a recording journal", file=str(path))
+    raise TakeError(
+        "not a take file (.fctake) nor a recording journal (a frame file becomes a take with "
+        "facecast take import, or facecast bake)",
+        file=str(path),
+    )
