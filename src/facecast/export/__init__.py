@@ -44,7 +44,7 @@ def _interchange(take, path):
 #: file ending → (description, writer)
 EXPORTERS: dict[str, tuple[str, Callable]] = {
     ".glb": (
-        "glTF 2.0 binary: face mesh, morph targets, morph-weight animation, head/eye nodes",
+        "glTF 2.0 binary: the face (normals, colours, materials, every shape), skinned neck, eyes",
         _glb,
     ),
     ".csv": ("Live Link Face take CSV of the raw frames", _csv),

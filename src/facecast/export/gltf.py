@@ -156,6 +156,45 @@ def _material(name: str, surface: dict) -> dict:
     }
 
 
+def _rig_values(take: Take, rig, fps: float | None) -> np.ndarray:
+    """(F, C) the take's rig values (capture + active layers) at every frame, in ``rig``'s
+    channel order (0 for a channel the take lacks)."""
+    from facecast.anim.ops import sampled_table
+
+    cols, table = sampled_table(take, fps)
+    values = np.zeros((len(table), len(rig.channels)), np.float32)
+    for j, c in enumerate(rig.channels):
+        if c in cols:
+            values[:, j] = table[:, cols.index(c)]
+    return values
+
+
+def _face_mesh(buf: _Buffer, sc, order: list[int], names: list[str]) -> dict:
+    """The skinned face: body primitive, sparse morph targets (``order`` of the scene's shapes),
+    joints root (0) and neck (1) weighted by the character's neck weights."""
+    body = _primitive(buf, sc.vertices, sc.loops, sc.loop_start, sc.loop_total, sc.colours, 0)
+    body["targets"] = [{"POSITION": buf.sparse_vec3(_to_gltf(sc.shape_offsets[s]))} for s in order]
+    w = np.clip(np.asarray(sc.head_weights, np.float32), 0.0, 1.0)
+    joints = np.zeros((len(w), 4), np.uint16)
+    joints[:, 1] = w > 0  # a joint with zero weight is left at 0 (the validator's rule)
+    zero = np.zeros_like(w)
+    body["attributes"]["JOINTS_0"] = buf.add(joints, "VEC4", USHORT, ARRAY_BUFFER)
+    body["attributes"]["WEIGHTS_0"] = buf.add(
+        np.stack([1 - w, w, zero, zero], 1), "VEC4", FLOAT, ARRAY_BUFFER
+    )
+    return {"name": "face", "primitives": [body], "weights": [0.0] * len(order),
+            "extras": {"targetNames": names}}  # fmt: skip
+
+
+def _glb_bytes(gltf: dict, buf: _Buffer) -> bytes:
+    js = json.dumps(gltf, separators=(",", ":")).encode("utf-8")
+    js += b" " * (-len(js) % 4)
+    bin_ = bytes(buf.data) + b"\x00" * (-len(buf.data) % 4)
+    total = 12 + 8 + len(js) + 8 + len(bin_)
+    out = struct.pack("<III", 0x46546C67, 2, total) + struct.pack("<II", len(js), 0x4E4F534A) + js
+    return out + struct.pack("<II", len(bin_), 0x004E4942) + bin_
+
+
 def write_glb(
     take: Take,
     path: str | os.PathLike,
@@ -170,7 +209,6 @@ def write_glb(
     TakeError
         The take has no curves (``facecast bake``), or its rig drives no shapes.
     """
-    from facecast.anim.ops import sampled_table
     from facecast.channels import get_schema
     from facecast.character.scene import character_scene
 
@@ -185,31 +223,15 @@ def write_glb(
         raise TakeError(f"rig {rig.id} drives no shapes: nothing to animate")
     wanted = get_schema("arkit52").channels if arkit52 else model.shape_names
     sc = character_scene(model, rig, wanted)
-    cols, table = sampled_table(take, fps)
+    values = _rig_values(take, rig, fps)
     rate = fps or take.curves.fps
-    values = np.zeros((len(table), len(rig.channels)), np.float32)
-    for j, c in enumerate(rig.channels):
-        if c in cols:
-            values[:, j] = table[:, cols.index(c)]
-    weights = sc.shape_weights(values)  # (F, S) in the scene's shape order
     names = list(wanted) if arkit52 else list(sc.shapes)
     order = [sc.shapes.index(n) for n in names]
 
     buf = _Buffer()
     mats = [_material("skin", sc.materials.get("skin", {})),
             _material("eye", sc.materials.get("eye", {}))]  # fmt: skip
-    body = _primitive(buf, sc.vertices, sc.loops, sc.loop_start, sc.loop_total, sc.colours, 0)
-    body["targets"] = [{"POSITION": buf.sparse_vec3(_to_gltf(sc.shape_offsets[s]))} for s in order]
-    w = np.clip(np.asarray(sc.head_weights, np.float32), 0.0, 1.0)
-    joints = np.zeros((len(w), 4), np.uint16)
-    joints[:, 1] = w > 0  # a joint with zero weight is left at 0 (the validator's rule)
-    body["attributes"]["JOINTS_0"] = buf.add(joints, "VEC4", USHORT, ARRAY_BUFFER)
-    body["attributes"]["WEIGHTS_0"] = buf.add(
-        np.stack([1 - w, w, np.zeros_like(w), np.zeros_like(w)], 1), "VEC4", FLOAT, ARRAY_BUFFER
-    )
-    meshes = [{"name": "face", "primitives": [body], "weights": [0.0] * len(order),
-               "extras": {"targetNames": names}}]  # fmt: skip
-
+    meshes = [_face_mesh(buf, sc, order, names)]
     a = model.assets
     pivot = _to_gltf(a.head_pivot)
     nodes: list[dict] = [
@@ -222,9 +244,9 @@ def write_glb(
     skins = [{"joints": [1, 2], "skeleton": 1,
               "inverseBindMatrices": buf.add(ibm.reshape(2, 16), "MAT4", FLOAT)}]  # fmt: skip
 
-    times = (np.arange(len(table)) / rate).astype(np.float32)
-    t_acc = buf.add(times, "SCALAR", FLOAT, minmax=True)
-    w_out = weights[:, order].astype(np.float32).reshape(-1)
+    t_acc = buf.add((np.arange(len(values)) / rate).astype(np.float32), "SCALAR", FLOAT,
+                    minmax=True)  # fmt: skip
+    w_out = sc.shape_weights(values)[:, order].astype(np.float32).reshape(-1)
     samplers = [
         {"input": t_acc, "output": buf.add(w_out, "SCALAR", FLOAT), "interpolation": "LINEAR"}
     ]
@@ -257,7 +279,7 @@ def write_glb(
                                                 values[:, rig.index[names_e[1]]]))  # fmt: skip
 
     info = {"fps": float(rate), "rig": rig.id, "mapping": take.curves.meta.get("mapping"),
-            "frames": len(table)}  # fmt: skip
+            "frames": len(values)}  # fmt: skip
     if take.timecode is not None:
         info.update(timecode=take.timecode["start"], timecode_fps=take.timecode["fps"])
     gltf = {
@@ -273,10 +295,4 @@ def write_glb(
         "bufferViews": buf.views,
         "accessors": buf.accessors,
     }
-    js = json.dumps(gltf, separators=(",", ":")).encode("utf-8")
-    js += b" " * (-len(js) % 4)
-    bin_ = bytes(buf.data) + b"\x00" * (-len(buf.data) % 4)
-    total = 12 + 8 + len(js) + 8 + len(bin_)
-    out = struct.pack("<III", 0x46546C67, 2, total) + struct.pack("<II", len(js), 0x4E4F534A) + js
-    out += struct.pack("<II", len(bin_), 0x004E4942) + bin_
-    return write_atomic(path, out)
+    return write_atomic(path, _glb_bytes(gltf, buf))
