@@ -165,3 +165,18 @@ def test_cli_edits_undo_redo(tmp_path):
     assert r.returncode == 1 and "not a readable take file" in r.stderr
     r = run("redo", path)
     assert r.returncode == 1 and "nothing to redo" in r.stderr
+
+
+def test_a_pose_evaluates_the_take_once_not_once_per_channel(monkeypatch):
+    """Issue 16 item 7: keying a 29-channel pose reads the capture once (it re-evaluated the
+    whole take once per channel, about 0.7 s); the values are still exact."""
+    t = edit.insert_key(baked(), "PJaw.z", 100, 0.1)
+    pose = {c: 0.05 for c in t.curves.channels if c.startswith(("P", "mouth_"))}
+    calls = []
+    real = edit.curves_from_set
+    monkeypatch.setattr(edit, "curves_from_set", lambda cs: calls.append(1) or real(cs))
+    p = edit.set_pose(t, 200, pose)
+    assert len(calls) == 1
+    monkeypatch.undo()
+    for c in pose:
+        assert value(p, c, 200) == pytest.approx(0.05, abs=1e-6), c

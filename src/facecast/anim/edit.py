@@ -41,6 +41,7 @@ __all__ = [
     "combined_curves",
     "delete_key",
     "insert_key",
+    "insert_keys",
     "layer_curves",
     "layers",
     "move_key",
@@ -165,11 +166,15 @@ def _check(take: Take, channel: str, frame: float) -> None:
         raise TakeError(f"frame {frame:g} is outside the take (0 to {last:g})")
 
 
-def check_value(take: Take, channel: str, value: float, what: str = "--value") -> float:
-    """``value`` if it is finite and within ``channel``'s range on the take's rig, else a
-    TakeError naming the channel and its range."""
+def check_value(
+    take: Take, channel: str, value: float, what: str = "--value", limits: dict | None = None
+) -> float:
+    """``value`` if it is finite and within ``channel``'s range on the take's rig (``limits``:
+    :func:`channel_limits`, computed when not given), else a TakeError naming the channel and its
+    range."""
     finite(value, f"the value of {channel} ({what})", TakeError)
-    lo, hi = channel_limits(take).get(channel, (-np.inf, np.inf))
+    limits = channel_limits(take) if limits is None else limits
+    lo, hi = limits.get(channel, (-np.inf, np.inf))
     if not lo <= value <= hi:
         raise TakeError(f"{channel} = {value:g} is outside its range {lo:g} to {hi:g} ({what})")
     return float(value)
@@ -227,10 +232,44 @@ def insert_key(
         An unknown channel (the valid ones listed), a frame outside the take, a value that is not
         finite or outside the control's range, a falloff that is not positive.
     """
-    _check(take, channel, frame)
-    check_value(take, channel, value)
+    return insert_keys(take, {channel: value}, frame, layer, falloff, until)
+
+
+def _value_at(take: Take, lays: list[dict], channels: Iterable[str], frame: float) -> dict:
+    """``{channel: capture + active layers}`` at one ``frame`` (what ``combined_curves`` gives
+    there), evaluating only those channels at that frame."""
+    at = np.array([float(frame)])
+    capture = curves_from_set(take.curves)
+    active = [lay for lay in _active(lays) if lay.get("keys")]
+    out = {}
+    for ch in channels:
+        v = float(capture[ch].evaluate(at)[0])
+        for lay in active:
+            if lay["keys"].get(ch):
+                v += float(_layer_curve(lay["keys"][ch]).evaluate(at)[0])
+        out[ch] = v
+    return out
+
+
+def insert_keys(
+    take: Take,
+    values: Mapping[str, float],
+    frame: float,
+    layer: str | None = None,
+    falloff: float | None = None,
+    until: float | None = None,
+) -> Take:
+    """:func:`insert_key` for several channels at one ``frame`` at once (a pose): every check
+    first, then each channel's offset from one evaluation of the take at that frame."""
+    _need_curves(take)
+    limits = channel_limits(take)
+    for channel, value in values.items():
+        _check(take, channel, frame)
+        check_value(take, channel, value, limits=limits)
     if until is not None:
-        _check(take, channel, until)
+        last = _last_frame(take)
+        if not 0 <= until <= last:
+            raise TakeError(f"frame {until:g} is outside the take (0 to {last:g})")
         if until < frame:
             raise TakeError(f"--until {until:g} is before --frame {frame:g}")
         falloff = 1.0 if falloff is None else falloff
@@ -239,21 +278,24 @@ def insert_key(
     lays = layers(take)
     i = _layer_index(lays, layer)
     keys = dict(lays[i]["keys"])
-    own_curve = _layer_curve(keys[channel]) if keys.get(channel) else None
+    current = _value_at(take, lays, values, frame)
     ends = [float(frame)] if until is None else [float(frame), float(until)]
-    at = np.array([ends[0]])
-    current = float(combined_curves(take)[channel].evaluate(at)[0])
-    own = float(own_curve.evaluate(at)[0]) if own_curve is not None else 0.0
-    offset = own + value - current
-    new = {x: offset for x in ends}
-    if falloff is not None:
-        last = _last_frame(take)
-        have = {k[0] for k in keys.get(channel, [])}
-        for x in (ends[0] - falloff, ends[-1] + falloff):
-            if 0 <= x <= last and x not in have:
-                new[float(x)] = 0.0
-    keys[channel] = [k for k in keys.get(channel, []) if k[0] not in new]
-    keys[channel] += [[x, float(v)] for x, v in sorted(new.items())]
+    last = _last_frame(take)
+    for channel, value in values.items():
+        own = (
+            _layer_curve(keys[channel]).evaluate(np.array([ends[0]]))[0]
+            if keys.get(channel)
+            else 0.0
+        )
+        offset = float(own + value - current[channel])
+        new = {x: offset for x in ends}
+        if falloff is not None:
+            have = {k[0] for k in keys.get(channel, [])}
+            for x in (ends[0] - falloff, ends[-1] + falloff):
+                if 0 <= x <= last and x not in have:
+                    new[float(x)] = 0.0
+        kept = [k for k in keys.get(channel, []) if k[0] not in new]
+        keys[channel] = kept + [[x, float(v)] for x, v in sorted(new.items())]
     lays[i] = {**lays[i], "keys": keys}
     return _with_layers(take, lays)
 
@@ -310,9 +352,7 @@ def set_pose(
     elif region is not None:
         allowed = set(region_channels(take.curves.channels, region))
         pose = {k: v for k, v in pose.items() if k in allowed}
-    for channel, value in pose.items():
-        take = insert_key(take, channel, frame, value, layer)
-    return take
+    return insert_keys(take, pose, frame, layer) if pose else take
 
 
 def punch_in(
