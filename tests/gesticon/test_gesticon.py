@@ -179,3 +179,30 @@ def test_default_location_env_config_xdg(tmp_path, monkeypatch):
     cfg.write_text("[gesticon\n")
     with pytest.raises(GesticonError, match="bad configuration"):
         default_db_path()
+
+
+@pytest.mark.parametrize(
+    ("fields", "message"),
+    [
+        ({"category": "dance"}, "unknown category 'dance'"),
+        ({"name": ""}, "a clip needs a name"),
+        ({"name": "   "}, "a clip needs a name"),
+        ({"tags": "smile"}, "tags must be a list"),
+        ({"tags": ["ok", ""]}, "tags must be a list"),
+        ({"emotion": 3}, "emotion must be text"),
+        ({"take": b"x"}, "cannot change take"),
+    ],
+)
+def test_update_refuses_what_add_refuses(lib, fields, message):
+    """Issue 16: update once took category="dance" and name="" that add rejects; the clip is
+    unchanged after a refused update."""
+    cid = lib.add(baked_take(120), "smile", "emotion", tags_=["a"])
+    before = lib.get(cid).to_dict()
+    with pytest.raises(GesticonError, match=message):
+        lib.update(cid, **fields)
+    assert lib.get(cid).to_dict() == before
+    if "take" not in fields:  # add refuses the same
+        args = {"name": "x", "category": "other", **fields}
+        tags = args.pop("tags", None)
+        with pytest.raises(GesticonError, match=message):
+            lib.add(baked_take(120), tags_=tags, **args)

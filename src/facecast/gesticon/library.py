@@ -55,6 +55,25 @@ class GesticonError(FacecastError):
     """A clip library problem (missing database, unknown clip, bad clip file)."""
 
 
+def _check_fields(fields: dict[str, Any]) -> None:
+    """The classification rules, the same for ``add`` and ``update``: a non-empty name, a known
+    category, text (or None) for emotion, performer and notes, tags as a list of non-empty
+    text."""
+    if "name" in fields and not (isinstance(fields["name"], str) and fields["name"].strip()):
+        raise GesticonError("a clip needs a name")
+    if "category" in fields and fields["category"] not in CATEGORIES:
+        raise GesticonError(
+            f"unknown category {fields['category']!r} (categories: {', '.join(CATEGORIES)})"
+        )
+    for key in ("emotion", "performer", "notes"):
+        if fields.get(key) is not None and not isinstance(fields[key], str):
+            raise GesticonError(f"{key} must be text, not {fields[key]!r}")
+    if "tags" in fields and fields["tags"] is not None:
+        tags_ = fields["tags"]
+        if isinstance(tags_, str) or not all(isinstance(t, str) and t.strip() for t in tags_):
+            raise GesticonError(f"tags must be a list of non-empty words, not {tags_!r}")
+
+
 def config_path() -> Path:
     """facecast's configuration file: ``$XDG_CONFIG_HOME/facecast/config.toml``."""
     base = os.environ.get("XDG_CONFIG_HOME") or str(Path.home() / ".config")
@@ -248,12 +267,8 @@ class Gesticon:
         """Store a baked take as a clip; returns its id."""
         if take.curves is None:
             raise GesticonError("the take has no curves: run facecast bake first")
-        if not name.strip():
-            raise GesticonError("a clip needs a name")
-        if category not in CATEGORIES:
-            raise GesticonError(
-                f"unknown category {category!r} (categories: {', '.join(CATEGORIES)})"
-            )
+        _check_fields({"name": name, "category": category, "emotion": emotion,
+                       "performer": performer, "notes": notes, "tags": tags_ or []})  # fmt: skip
         cs = take.curves
         last = float(cs.x.max()) if cs.keys else 0.0
         now = _now()
@@ -280,11 +295,12 @@ class Gesticon:
 
     def update(self, clip_id: int, **fields: Any) -> None:
         """Change classification fields (name, category, emotion, performer, notes, tags)."""
-        new_tags = fields.pop("tags", None)
-        allowed = {"name", "category", "emotion", "performer", "notes"}
+        allowed = {"name", "category", "emotion", "performer", "notes", "tags"}
         bad = set(fields) - allowed
         if bad:
             raise GesticonError(f"cannot change {', '.join(sorted(bad))}")
+        _check_fields(fields)  # the rules add applies
+        new_tags = fields.pop("tags", None)
         self.get(clip_id)
         with self.engine.begin() as conn:
             conn.execute(
