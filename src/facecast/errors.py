@@ -92,3 +92,12 @@ class StreamOutOfStep(DecodeError):
 
 class TakeError(FacecastError):
     """A take file that cannot be read or written."""
+
+
+class EvaluationError(FacecastError):
+    """A study's responses that do not fit its design, or an analysis option that does not
+    exist."""
+
+
+class EnvironmentMissing(FacecastError):
+    """Something the machine lacks for the asked-for work (an optional package, a program)."""

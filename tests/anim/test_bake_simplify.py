@@ -4,7 +4,7 @@ import pytest
 from facecast.anim.bake import OneEuro, bake, bake_direct, one_euro, resample
 from facecast.anim.simplify import fit_segment, rdp, simplify_samples
 from facecast.demo.performance import six_emotions
-from facecast.errors import TakeError
+from facecast.errors import FacecastError, TakeError
 from facecast.frames import FrameBatch
 from facecast.takes import Take
 
@@ -136,5 +136,5 @@ def test_the_compiled_engine_finds_fewer_keys_with_its_handle_lengths():
 
 
 def test_unknown_engine_is_refused():
-    with pytest.raises(ValueError, match="unknown engine"):
+    with pytest.raises(FacecastError, match="unknown engine"):
         simplify_samples(np.arange(3), np.zeros((3, 1)), ["a"], 0.1, engine="gpu")

@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 
 from facecast.anim import BEZIER, CONSTANT, LINEAR, Curve
+from facecast.errors import TakeError
 
 
 def test_interpolations():
@@ -30,7 +31,7 @@ def test_monotonic_keys_never_overshoot():
 
 
 def test_bad_keys():
-    with pytest.raises(ValueError, match="strictly increasing"):
+    with pytest.raises(TakeError, match="strictly increasing"):
         Curve([0, 1, 1], [0, 0, 0])
-    with pytest.raises(ValueError, match="same length"):
+    with pytest.raises(TakeError, match="same length"):
         Curve([0, 1], [0])

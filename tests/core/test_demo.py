@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from facecast.demo.performance import EMOTIONS, prototypes, six_emotions
+from facecast.errors import FacecastError
 from facecast.retarget import retarget as _retarget
 
 
@@ -25,7 +26,7 @@ def test_performance_is_deterministic_and_noise_needs_an_rng():
     np.testing.assert_array_equal(a.weights, b.weights)
     assert [s.emotion for s in segs] == list(EMOTIONS)
     assert a.schema.id == "arkit52" and (a.weights >= 0).all() and (a.weights <= 1).all()
-    with pytest.raises(ValueError, match="rng"):
+    with pytest.raises(FacecastError, match="rng"):
         six_emotions(noise=0.01)
     n1, _ = six_emotions(noise=0.02, rng=np.random.default_rng(1))
     n2, _ = six_emotions(noise=0.02, rng=np.random.default_rng(1))

@@ -9,6 +9,7 @@ from statsmodels.formula.api import ols
 from statsmodels.stats.anova import anova_lm
 from statsmodels.stats.weightstats import ttost_ind
 
+from facecast.errors import EvaluationError
 from facecast.evaluation.responses import MISSING, Responses
 from facecast.evaluation.stats import (
     bootstrap_jaccard,
@@ -97,7 +98,7 @@ def test_screening_rules(small_design):
     assert unique.share[0] == pytest.approx(0.75)
     intended = screen_respondents(r, "word_is_intended")
     np.testing.assert_allclose(intended.share, [1.0, 0.5])
-    with pytest.raises(ValueError, match="unknown screening rule"):
+    with pytest.raises(EvaluationError, match="unknown screening rule"):
         screen_respondents(r, "vibes")
 
 

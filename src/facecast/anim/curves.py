@@ -24,6 +24,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from facecast.errors import TakeError
+
 __all__ = ["BEZIER", "CONSTANT", "LINEAR", "Curve", "auto_clamped_handles", "evaluate_many"]
 
 CONSTANT, LINEAR, BEZIER = 0, 1, 2
@@ -152,9 +154,9 @@ class Curve:
         self.y = np.asarray(self.y, dtype=np.float64).copy()
         n = len(self.x)
         if self.y.shape != (n,):
-            raise ValueError(f"x and y must have the same length ({n} and {len(self.y)})")
+            raise TakeError(f"x and y must have the same length ({n} and {len(self.y)})")
         if n > 1 and not (np.diff(self.x) > 0).all():
-            raise ValueError("key frames must be strictly increasing")
+            raise TakeError("key frames must be strictly increasing")
         self.interp = (
             np.full(n, BEZIER, np.int8) if self.interp is None else np.asarray(self.interp, np.int8)
         )

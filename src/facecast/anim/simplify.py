@@ -33,6 +33,7 @@ from functools import lru_cache
 import numpy as np
 
 from facecast.anim.curves import BEZIER, Curve
+from facecast.errors import EnvironmentMissing, FacecastError
 
 
 def _load_compiled():
@@ -300,12 +301,14 @@ def simplify_samples(
         engine = "compiled" if _simplify_jit is not None else "numpy"
     if engine == "compiled":
         if _simplify_jit is None:
-            raise RuntimeError("the compiled engine needs numba (pip install 'facecast[fast]')")
+            raise EnvironmentMissing(
+                "the compiled engine needs numba: pip install 'facecast[fast]'"
+            )
         unit_keys, segs = _compiled(values, eps, units, _GRID)
     elif engine == "numpy":
         unit_keys, segs = _lockstep(values, eps, units)
     else:
-        raise ValueError(f"unknown engine {engine!r} (auto, compiled or numpy)")
+        raise FacecastError(f"unknown engine {engine!r} (auto, compiled or numpy)")
     curves: dict[str, Curve] = {}
     for unit, keys in zip(units, unit_keys, strict=True):
         for col in unit:

@@ -18,6 +18,7 @@ from importlib import resources
 import numpy as np
 
 from facecast.channels import gaze_weights, get_schema
+from facecast.errors import DataFileError, FacecastError
 from facecast.frames import FrameBatch
 from facecast.quat import axis_angle, multiply
 
@@ -48,7 +49,9 @@ def prototypes() -> dict[str, dict[str, float]]:
         weights = raw["emotions"][name]["weights"]
         unknown = set(weights) - set(arkit)
         if unknown:  # a broken package, not user input
-            raise ValueError(f"emfacs.json: {name} uses unknown ARKit names {sorted(unknown)}")
+            raise DataFileError(
+                f"{name} uses unknown ARKit names {sorted(unknown)}", file="emfacs.json"
+            )
         out[name] = dict(weights)
     return out
 
@@ -101,7 +104,7 @@ def six_emotions(
     segments, t = [], gap
     unknown = set(order) - set(EMOTIONS)
     if unknown:
-        raise ValueError(f"unknown emotions {sorted(unknown)} (one of {', '.join(EMOTIONS)})")
+        raise FacecastError(f"unknown emotions {sorted(unknown)} (one of {', '.join(EMOTIONS)})")
     for name in order:
         segments.append(Segment(name, t, t + onset, t + onset + apex, t + onset + apex + offset))
         t += onset + apex + offset + gap
@@ -127,7 +130,7 @@ def six_emotions(
         weights[:, schema.index[name]] = w
     if noise > 0:
         if rng is None:
-            raise ValueError("noise needs an rng (numpy.random.Generator)")
+            raise FacecastError("noise needs an rng (numpy.random.Generator)")
         weights += rng.normal(0.0, noise, weights.shape)
     np.clip(weights, 0.0, 1.0, out=weights)
     yaw = np.radians(4.0) * np.sin(2 * np.pi * time / 5.0)

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from facecast.errors import DataFileError
+from facecast.errors import DataFileError, EvaluationError
 from facecast.evaluation.design import StudyDesign, parse_design
 from facecast.textfiles import read_json, write_atomic
 
@@ -58,16 +58,16 @@ class Responses:
         words = np.asarray(self.words, dtype=np.int16)
         complete = np.asarray(self.complete, dtype=bool)
         if ratings.shape != (r, s, e) or words.shape != (r, s) or complete.shape != (r,):
-            raise ValueError(
+            raise EvaluationError(
                 f"responses must be ratings (R, S, E) = {(r, s, e)}, words (R, S), complete (R,); "
                 f"got {ratings.shape}, {words.shape}, {complete.shape}"
             )
         lo, hi = self.design.levels[0], self.design.levels[-1]
         bad = (ratings != MISSING) & ((ratings < lo) | (ratings > hi))
         if bad.any():
-            raise ValueError(f"ratings outside {lo}..{hi}")
+            raise EvaluationError(f"ratings outside {lo}..{hi}")
         if ((words != MISSING) & ((words < 0) | (words >= e))).any():
-            raise ValueError("word indices outside the emotions")
+            raise EvaluationError("word indices outside the emotions")
         object.__setattr__(self, "ratings", ratings)
         object.__setattr__(self, "words", words)
         object.__setattr__(self, "complete", complete)
@@ -135,5 +135,5 @@ def load_study(path: str | os.PathLike) -> Responses:
             ),
             source=dict(data.get("source", {})),
         )
-    except (KeyError, TypeError, ValueError) as e:
+    except (KeyError, TypeError, ValueError, EvaluationError) as e:
         raise DataFileError(f"malformed respondents: {e}", file=shown, column="respondents") from e

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import stats as sps
 
+from facecast.errors import EvaluationError
 from facecast.evaluation.responses import MISSING, Responses
 from facecast.evaluation.tables import compare, ideal_tables, normalise, respondent_counts
 
@@ -52,7 +53,7 @@ def screen_respondents(
     the word is the intended emotion. Videos without a word or without all ratings are skipped.
     """
     if rule not in SCREEN_RULES:
-        raise ValueError(f"unknown screening rule {rule!r} (rules: {', '.join(SCREEN_RULES)})")
+        raise EvaluationError(f"unknown screening rule {rule!r} (rules: {', '.join(SCREEN_RULES)})")
     d = responses.design
     rat, words = responses.ratings, responses.words
     usable = (words != MISSING) & (rat != MISSING).all(axis=2)
@@ -87,7 +88,7 @@ def _delta(values: np.ndarray, n_c: np.ndarray, level: str) -> np.ndarray:
         hi = np.maximum(np.arange(len(values))[:, None], np.arange(len(values))[None, :])
         between = cum[hi] - np.where(lo > 0, cum[np.maximum(lo - 1, 0)], 0.0)
         return (between - (n_c[lo] + n_c[hi]) / 2.0) ** 2
-    raise ValueError(f"unknown level of measurement {level!r}")
+    raise EvaluationError(f"unknown level of measurement {level!r}")
 
 
 def krippendorff_alpha(
@@ -282,7 +283,7 @@ def bootstrap_jaccard(
     the acceleration. Reproducible: pass ``rng`` or ``seed``.
     """
     if method not in ("bca", "basic", "percentile"):
-        raise ValueError(f"unknown interval method {method!r}")
+        raise EvaluationError(f"unknown interval method {method!r}")
     rng = rng if rng is not None else np.random.default_rng(seed)
     design = responses.design
     per = respondent_counts(responses).astype(np.float64)
