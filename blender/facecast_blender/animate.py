@@ -15,6 +15,8 @@ from functools import lru_cache
 import bpy
 import numpy as np
 
+from facecast.errors import FacecastError
+
 from . import bridge
 
 CAPTURE_TRACK = "facecast capture"
@@ -184,15 +186,15 @@ def put_take(scene, board, take, name: str, gaze: str = "rotation") -> None:
     rate to it. With ``gaze="target"`` the eyes aim at a ``Gaze`` bone keyed from the take's eye
     angles (layers included; the MHX rig's mode) instead of turning by them. The take's start
     timecode, if it has one, is kept on the scene (``facecast_timecode``,
-    ``facecast_timecode_fps``). Raises ValueError for a take without curves or an unknown gaze
+    ``facecast_timecode_fps``). Raises FacecastError for a take without curves or an unknown gaze
     mode."""
     from facecast.anim.edit import combined_curves
     from facecast.anim.store import curves_from_set
 
     if take.curves is None:
-        raise ValueError(f"{name}: the take has no curves yet: run facecast bake first")
+        raise FacecastError(f"{name}: the take has no curves yet: run facecast bake first")
     if gaze not in ("rotation", "target"):
-        raise ValueError(f"gaze must be rotation or target, not {gaze!r}")
+        raise FacecastError(f"gaze must be rotation or target, not {gaze!r}")
     curves = curves_from_set(take.curves)
     targets = board_targets(board)
     if gaze == "target":

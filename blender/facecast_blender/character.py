@@ -9,6 +9,8 @@ import dataclasses
 import bpy
 import numpy as np
 
+from facecast.errors import FacecastError
+
 #: Custom property marking what facecast built, so it can be found (and removed) again.
 TAG = "facecast"
 #: Custom property of the armature naming its rig (``facecast.rig`` id or file).
@@ -205,14 +207,14 @@ def add_gaze_target(arm, distance: float | None = None):
     """The gaze-target mode: a ``Gaze`` bone ``distance`` in front of the point between the
     eye bones (a child of the neck, so it turns with the head) and a Damped Track on each eye
     bone aiming its −Y (the view direction) at it. Returns the bone's name; a second call
-    returns the existing one. Without eye bones, raises ValueError."""
+    returns the existing one. Without eye bones, raises FacecastError."""
     from facecast.character.scene import GAZE_BONE, GAZE_DISTANCE
 
     if GAZE_BONE in arm.data.bones:
         return GAZE_BONE
     eyes = [b for b in ("Eye_L", "Eye_R") if b in arm.data.bones]
     if len(eyes) != 2:
-        raise ValueError(f"{arm.name}: the face board has no Eye_L and Eye_R bones to aim")
+        raise FacecastError(f"{arm.name}: the face board has no Eye_L and Eye_R bones to aim")
     d = GAZE_DISTANCE if distance is None else float(distance)
     view = bpy.context.view_layer
     view.objects.active = arm
@@ -261,7 +263,7 @@ def attach_board(board_desc, mesh_ob, collection=None, shape_offsets=None):
         kb.value = 0.0
     present = [d for d in board_desc.drivers if d.shape in keys]
     if not present:
-        raise ValueError(
+        raise FacecastError(
             f"{mesh_ob.name} has none of the shape keys rig {board_desc.rig.id} drives"
         )
     arm = _armature(board_desc, f"{mesh_ob.name}_board", collection)

@@ -22,6 +22,8 @@ from pathlib import Path
 
 import bpy
 
+from facecast.errors import FacecastError
+
 from . import animate, character, render
 
 
@@ -33,7 +35,7 @@ def run(job: dict) -> dict:
 
     take = load_take(job["take"])
     if take.curves is None:
-        raise ValueError(f"{job['take']}: the take has no curves yet: run facecast bake first")
+        raise FacecastError(f"{job['take']}: the take has no curves yet: run facecast bake first")
     bpy.ops.wm.read_factory_settings(use_empty=True)
     rig = load_rig(take.curves.meta.get("rig", "mhx-panel"))
     direct = bool(job.get("direct"))
@@ -58,7 +60,7 @@ def run(job: dict) -> dict:
     if job.get("blend"):
         path = Path(job["blend"])
         if not path.parent.is_dir():
-            raise ValueError(f"{path}: the output folder does not exist")
+            raise FacecastError(f"{path}: the output folder does not exist")
         part = path.with_name(f".{path.name}.part.blend")
         bpy.ops.wm.save_as_mainfile(filepath=str(part), check_existing=False, compress=True)
         part.replace(path)
@@ -108,8 +110,15 @@ def _progress(done: int, total: int) -> None:
 def main() -> int:
     try:
         result = run(json.load(sys.stdin))
-    except Exception as e:  # one clear line for the CLI; the job writes nothing half-way
+    except (FacecastError, OSError) as e:  # one clear line for the CLI; nothing half-written
         print(f"error: {e}")
+        return 1
+    except Exception as e:  # a bug: its traceback on stderr, and a line saying so
+        import traceback
+
+        traceback.print_exc()
+        print(f"error: internal error in the Blender job ({type(e).__name__}: {e}); "
+              "Blender's traceback is above")  # fmt: skip
         return 1
     print(json.dumps(result))
     return 0

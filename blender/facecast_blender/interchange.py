@@ -16,6 +16,8 @@ from pathlib import Path
 import bpy
 import numpy as np
 
+from facecast.errors import FacecastError
+
 from . import animate
 
 FORMATS = {".fbx": "fbx", ".usd": "usd", ".usdc": "usd", ".usda": "usd"}
@@ -49,9 +51,9 @@ def export(scene, body, board, path: str | Path, timecode: dict | None) -> dict:
     path = Path(path)
     kind = FORMATS.get(path.suffix.lower())
     if kind is None:
-        raise ValueError(f"{path}: unknown interchange format {path.suffix!r}")
+        raise FacecastError(f"{path}: unknown interchange format {path.suffix!r}")
     if not path.parent.is_dir():
-        raise ValueError(f"{path}: the output folder does not exist")
+        raise FacecastError(f"{path}: the output folder does not exist")
     keyed = bake_shape_keys(scene, list(scene.objects))
     if timecode is not None:
         for ob in (body, board):

@@ -40,13 +40,15 @@ def _settings(context):
 
 
 class _CoreOperator:
-    """Mixin: ``execute`` runs the operator's ``run`` (a call into the core); a core error
-    becomes the operator's error report and cancels it, with nothing changed."""
+    """Mixin: ``execute`` runs the operator's ``run`` (a call into the core); an error of the
+    user's input or environment (a FacecastError, or the file system's OSError) becomes the
+    operator's error report and cancels it, with nothing changed. Anything else is a bug: it is
+    not caught, so Blender shows its traceback in the console."""
 
     def execute(self, context):
         try:
             result = self.run(context)
-        except (*_core_errors(), RuntimeError) as e:
+        except _core_errors() as e:
             return _report_error(self, e)
         return result or {"FINISHED"}
 
@@ -64,7 +66,7 @@ def _report_error(op, e: Exception) -> set[str]:
 def _core_errors():
     from facecast.errors import FacecastError
 
-    return (FacecastError, OSError, ValueError)
+    return (FacecastError, OSError)
 
 
 def load_take_on_board(context, path: str | os.PathLike) -> None:
@@ -375,10 +377,12 @@ class FACECAST_OT_solve_mapping(_CoreOperator, bpy.types.Operator):
         s.mapping = str(path)
 
 
-def _gesticon(s):
+def _gesticon(s, create: bool = False):
+    """The scene's clip library; only saving a clip creates it (a search of a mistyped path is
+    an error, not a new empty library)."""
     from facecast.gesticon.library import Gesticon
 
-    return Gesticon(bpy.path.abspath(s.db_path) if s.db_path else None)
+    return Gesticon(bpy.path.abspath(s.db_path) if s.db_path else None, create=create)
 
 
 class FACECAST_OT_gesticon_search(_CoreOperator, bpy.types.Operator):
@@ -438,7 +442,7 @@ class FACECAST_OT_gesticon_save(_CoreOperator, bpy.types.Operator):
 
         s = _settings(context)
         tags = [t.strip() for t in s.clip_tags.split(",") if t.strip()]
-        clip_id = _gesticon(s).add(
+        clip_id = _gesticon(s, create=True).add(
             load_take(bpy.path.abspath(s.take_path)), s.clip_name, s.clip_category or "other",
             s.clip_emotion or None, tags, s.clip_performer or None,
         )  # fmt: skip

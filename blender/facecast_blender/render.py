@@ -12,6 +12,8 @@ from pathlib import Path
 import bpy
 import numpy as np
 
+from facecast.errors import FacecastError
+
 from . import character
 
 #: Scene objects the renderer adds, tagged so a second render reuses them.
@@ -27,14 +29,14 @@ def set_engine(scene, name: str) -> str:
         "cycles": ["CYCLES"],
     }.get(name)
     if wanted is None:
-        raise RuntimeError(f"unknown render engine {name!r} (workbench, eevee or cycles)")
+        raise FacecastError(f"unknown render engine {name!r} (workbench, eevee or cycles)")
     for w in wanted:
         try:
             scene.render.engine = w
             return w
         except TypeError:  # not an engine of this Blender
             continue
-    raise RuntimeError(f"render engine {name} is not available in this Blender")
+    raise FacecastError(f"render engine {name} is not available in this Blender")
 
 
 def _tagged(tag: str):
@@ -167,9 +169,9 @@ def render_sequence(scene, folder: str, engine: str = "workbench", size=(640, 48
 
     out = Path(folder)
     if not out.parent.is_dir():
-        raise RuntimeError(f"{out.parent}: the output folder does not exist")
+        raise FacecastError(f"{out.parent}: the output folder does not exist")
     if out.exists() and not (out.is_dir() and _is_sequence_folder(out)):
-        raise RuntimeError(f"{out}: exists and is not an earlier frame sequence; not replaced")
+        raise FacecastError(f"{out}: exists and is not an earlier frame sequence; not replaced")
     part = out.with_name(f".{out.name}.part")
     shutil.rmtree(part, ignore_errors=True)
     part.mkdir()
@@ -199,7 +201,7 @@ def encode(folder: Path, fps: float, output: Path, side_video: str | None = None
     cmd += ["-c:v", "libx264", "-pix_fmt", "yuv420p", str(output)]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
-        raise RuntimeError(f"ffmpeg failed: {proc.stderr.strip()[-500:]}")
+        raise FacecastError(f"ffmpeg failed: {proc.stderr.strip()[-500:]}")
     return output
 
 
@@ -210,7 +212,7 @@ def render_video(
     """Render the scene range to ``output`` (.mp4); ``progress(done, total)`` after each frame."""
     out = Path(output)
     if not out.parent.is_dir():
-        raise RuntimeError(f"{out.parent}: the output folder does not exist")
+        raise FacecastError(f"{out.parent}: the output folder does not exist")
     part = out.with_name(f".{out.name}.part{out.suffix}")
     try:
         with tempfile.TemporaryDirectory(prefix="facecast-render-") as tmp:

@@ -79,6 +79,10 @@ def run_job(job: dict, timeout: float = 3600, progress=None) -> dict:
     lines = [ln.rstrip("\n") for ln in out if ln.strip()]
     last = lines[-1] if lines else ""
     if last.startswith("error: "):
+        if last.startswith("error: internal error"):  # a bug: show Blender's traceback too
+            import sys
+
+            sys.stderr.write("".join(stderr))
         raise FacecastError(last[len("error: ") :])
     if proc.returncode != 0 or not last.startswith("{"):
         tail = ("".join(stderr).strip().splitlines() or ["no output"])[-1]
