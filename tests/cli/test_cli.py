@@ -28,18 +28,46 @@ def test_version_and_help():
         assert command in r.stdout
 
 
-@pytest.mark.parametrize(
-    "command",
-    [
-        ["retarget"], ["mapping", "show"], ["mapping", "evaluate"], ["mapping", "solve"],
-        ["mapping", "heatmap"], ["demo"], ["listen"], ["record"], ["send"], ["export"], ["bake"],
-        ["simplify"], ["edit", "punch-in"], ["edit", "undo"], ["gesticon", "add"],
-        ["gesticon", "search"], ["eval", "report"], ["eval", "survey"], ["assets", "info"],
-    ],
-)  # fmt: skip
+def _commands(group=None, path=()):
+    """Every command of the CLI as its word path, walked from the Typer app itself."""
+    import typer
+
+    from facecast.cli.main import app
+
+    group = group or typer.main.get_command(app)
+    for name, cmd in sorted(group.commands.items()):
+        if hasattr(cmd, "commands"):
+            yield from _commands(cmd, (*path, name))
+        else:
+            yield (*path, name)
+
+
+COMMANDS = list(_commands())
+
+
+def test_the_walk_finds_every_command():
+    assert (
+        len(COMMANDS) >= 40
+        and ("edit", "key-insert") in COMMANDS
+        and ("take", "import") in COMMANDS
+    )
+
+
+@pytest.mark.parametrize("command", COMMANDS, ids=[" ".join(c) for c in COMMANDS])
 def test_every_command_has_help(command):
-    r = run(*command, "--help")
-    assert r.returncode == 0 and "Usage" in r.stdout and len(r.stdout.splitlines()) > 4
+    """Each command (generated from the app, none typed by hand) prints its usage and a
+    sentence of help."""
+    import typer
+    from typer.testing import CliRunner
+
+    from facecast.cli.main import app
+
+    r = CliRunner().invoke(app, [*command, "--help"], terminal_width=100)
+    assert r.exit_code == 0 and "Usage" in r.output, r.output
+    node = typer.main.get_command(app)
+    for word in command:
+        node = node.commands[word]
+    assert (node.help or "").strip(), f"{' '.join(command)} has no help text"
 
 
 def test_retarget_generic_csv(tmp_path):
