@@ -48,10 +48,11 @@ def blender(request):
 def require_assets() -> None:
     """Skip cleanly without the CC0 MakeHuman data (``make`` installs it)."""
     from facecast.character import load_assets
+    from facecast.character.assets import AssetsMissing
 
     try:
         load_assets()
-    except Exception as e:
+    except AssetsMissing as e:  # only the missing data skips; any other failure fails
         pytest.skip(str(e))
 
 

@@ -18,10 +18,11 @@ def recorded(tmp_path_factory):
     with the paper mapping and simplified (Bézier keys with fitted handles)."""
     pytest.importorskip("facecast.character")
     from facecast.character import FaceModel
+    from facecast.character.assets import AssetsMissing
 
     try:
         model = FaceModel.load()
-    except Exception as e:  # the MakeHuman data is installed by make; skip cleanly without it
+    except AssetsMissing as e:  # the MakeHuman data is installed by make; skip cleanly without it
         pytest.skip(str(e))
     folder = tmp_path_factory.mktemp("recorded")
     batch, _ = six_emotions()

@@ -7,10 +7,11 @@ import pytest
 @pytest.fixture(scope="module")
 def assets():
     from facecast.character import load_assets
+    from facecast.character.assets import AssetsMissing
 
     try:
         load_assets()
-    except Exception as e:  # installed by make; skip cleanly without the data
+    except AssetsMissing as e:  # installed by make; skip cleanly without the data (only that)
         pytest.skip(str(e))
 
 
