@@ -8,6 +8,7 @@ the bone channels. Arrays of rig values use this order as their columns.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -232,8 +233,7 @@ def _parse(data: Any, path: str) -> ControlRig:
         drivers.append(
             Driver(d["channel"], d["shape"], _num(path, f"{where}.k", d.get("k")), lo, hi, info)
         )
-    object.__setattr__(rig, "drivers", tuple(drivers))
-    return rig
+    return dataclasses.replace(rig, drivers=tuple(drivers))  # a new rig: frozen means frozen
 
 
 def rig_ids() -> tuple[str, ...]:
