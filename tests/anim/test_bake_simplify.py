@@ -7,6 +7,7 @@ from facecast.demo.performance import six_emotions
 from facecast.errors import FacecastError, TakeError
 from facecast.frames import FrameBatch
 from facecast.takes import Take
+from tests.anim.bezier_oracle import worst_error
 
 
 def test_resample_by_source_time_and_hold_across_gaps():
@@ -79,7 +80,8 @@ def test_simplify_never_exceeds_the_bound_and_beats_rdp(eps):
     names = list(baked.channels[:29])
     vals = baked.values[:, :29]
     res = simplify_samples(baked.frames, vals, names, eps)
-    assert res.worst() <= eps + 1e-9
+    measured = worst_error(res.curves, baked.frames, vals, names)  # not the simplifier's own
+    assert measured <= eps + 1e-6 and res.worst() == pytest.approx(measured, abs=1e-6)
     assert res.keys_after < res.keys_before / 4
     kept_rdp = sum(
         len(rdp(baked.frames.astype(float), vals[:, c].astype(float), eps)) for c in range(29)
@@ -94,7 +96,7 @@ def test_aligned_groups_share_keys():
     vals = baked.values[:, [baked.rig.index[n] for n in names]]
     res = simplify_samples(baked.frames, vals, names, 0.001, groups=[names])
     np.testing.assert_array_equal(res.curves[names[0]].x, res.curves[names[1]].x)
-    assert res.worst() <= 0.001 + 1e-9
+    assert worst_error(res.curves, baked.frames, vals, names) <= 0.001 + 1e-6
 
 
 def test_simplify_the_real_take_within_the_bound(testdata):
@@ -104,7 +106,8 @@ def test_simplify_the_real_take_within_the_bound(testdata):
     names = list(baked.channels)
     for eps in (0.0005, 0.002):
         res = simplify_samples(baked.frames, baked.values, names, eps)
-        assert res.worst() <= eps + 1e-9 and res.keys_after < res.keys_before
+        assert worst_error(res.curves, baked.frames, baked.values, names) <= eps + 1e-6
+        assert res.keys_after < res.keys_before
 
 
 @pytest.mark.parametrize("engine", ["compiled", "numpy"])
@@ -115,7 +118,7 @@ def test_both_engines_keep_the_bound_on_aligned_and_single_channels(engine):
     groups = [names[:3], names[3:5]]
     res = simplify_samples(baked.frames, baked.values[:, :29], names, 0.002, groups, engine=engine)
     assert res.engine == engine
-    assert res.worst() <= 0.002 + 1e-9
+    assert worst_error(res.curves, baked.frames, baked.values[:, :29], names) <= 0.002 + 1e-6
     for g in groups:
         for c in g[1:]:
             np.testing.assert_array_equal(res.curves[c].x, res.curves[g[0]].x)
@@ -127,7 +130,8 @@ def test_the_compiled_engine_finds_fewer_keys_with_its_handle_lengths():
     names = list(baked.channels[:29])
     fast = simplify_samples(baked.frames, baked.values[:, :29], names, 0.003, engine="compiled")
     plain = simplify_samples(baked.frames, baked.values[:, :29], names, 0.003, engine="numpy")
-    assert fast.worst() <= 0.003 + 1e-9 and plain.worst() <= 0.003 + 1e-9
+    for res in (fast, plain):
+        assert worst_error(res.curves, baked.frames, baked.values[:, :29], names) <= 0.003 + 1e-6
     assert fast.keys_after < 0.95 * plain.keys_after
     frac = np.concatenate(
         [(c.right[:-1, 0] - c.x[:-1]) / np.diff(c.x) for c in fast.curves.values() if len(c) > 1]

@@ -35,3 +35,20 @@ def test_bad_keys():
         Curve([0, 1, 1], [0, 0, 0])
     with pytest.raises(TakeError, match="same length"):
         Curve([0, 1], [0])
+
+
+def test_curves_agree_with_the_bezier_oracle_written_from_the_definition():
+    """facecast's evaluator against the tests' own (bisection on x(t), de Casteljau's
+    polynomial): the oracle the simplifier's bound is measured with."""
+    from tests.anim.bezier_oracle import evaluate
+
+    rng = np.random.default_rng(7)
+    x = np.cumsum(rng.uniform(1, 6, 12))
+    c = Curve(x, rng.normal(0, 0.2, 12))
+    frames = np.linspace(x[0] - 3, x[-1] + 3, 400)
+    np.testing.assert_allclose(c.evaluate(frames), evaluate(c, frames), atol=1e-9)
+    # a straight line drawn as Béziers (handles at thirds on the line) is the line
+    line = Curve(np.array([0.0, 9.0]), np.array([0.0, 3.0]))
+    line.left[:] = [[-3.0, -1.0], [6.0, 2.0]]
+    line.right[:] = [[3.0, 1.0], [12.0, 4.0]]
+    np.testing.assert_allclose(evaluate(line, np.arange(10.0)), np.arange(10.0) / 3, atol=1e-12)
