@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from facecast.demo.performance import EMOTIONS
+from facecast.errors import MappingError
 from facecast.frames import FrameBatch
 from facecast.retarget import Retargeter, load_mapping, parse_mapping
 from facecast.retarget.error import mapping_error, standard_poses
@@ -71,9 +72,16 @@ def test_solve_single_shapes_and_presets(model):
     common = key.keys() & again.keys()
     assert len(common) >= 0.95 * max(len(key), len(again))
     assert max(abs(a - b) for k in common for a, b in zip(key[k], again[k], strict=True)) < 1e-3
-    fs = solve_geometric(model, source_schema="faceshift51")
-    assert fs.source_schema == "faceshift51" and any(e.source == "EyeBlink_L" for e in fs.entries)
-    logged = solve_geometric(model, log_compression=True)
+    # the variants on two shapes only (the full solves take most of a minute under load)
+    two = ["jawOpen", "eyeBlinkLeft"]
+    fs = solve_geometric(model, source_schema="faceshift51", only=two)
+    assert fs.source_schema == "faceshift51" and {e.source for e in fs.entries} == {
+        "JawOpen",
+        "EyeBlink_L",
+    }
+    with pytest.raises(MappingError, match="not ARKit shapes: nope"):
+        solve_geometric(model, only=["jawOpen", "nope"])
+    logged = solve_geometric(model, log_compression=True, only=two)
     assert logged.steps["log_compression"]["enabled"]
     r = Retargeter(logged)
     one = FrameBatch(time=[0.0], weights=np.eye(52)[[24]], schema="arkit52")  # jawOpen

@@ -13,7 +13,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from collections.abc import Mapping as MappingType
 
 import numpy as np
@@ -82,9 +82,11 @@ def solve_geometric(
     threshold: float = 1e-3,
     mapping_id: str | None = None,
     progress: Callable[[int, int], None] | None = None,
+    only: Sequence[str] | None = None,
 ) -> Mapping:
     """Solve a mapping from the geometry (see module docstring); ``progress(done, total)`` is
-    called after each shape's solve.
+    called after each shape's solve; ``only`` limits the solve to those ARKit shapes (the rows of
+    the others are left out: a partial mapping, for trying a few shapes quickly).
 
     Parameters
     ----------
@@ -110,6 +112,11 @@ def solve_geometric(
     a = np.vstack([design, lam * np.eye(2 * nc)])
     arkit_rows: dict[str, np.ndarray] = {}
     names = [n for n in get_schema("arkit52").channels if n not in ("jawLeft", "jawRight")]
+    if only is not None:
+        unknown = sorted(set(only) - set(get_schema("arkit52").channels))
+        if unknown:
+            raise MappingError(f"not ARKit shapes: {', '.join(unknown)}")
+        names = [n for n in names if n in set(only)]
     for done, name in enumerate(names, 1):  # jawLeft/Right: the jaw bone carries them
         target = model.deltas[model.index[name]].astype(np.float64)
         b = np.concatenate([target, np.zeros(2 * nc)])
