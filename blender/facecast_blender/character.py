@@ -171,12 +171,14 @@ def build_character(scene_desc, name: str = "facecast", collection=None):
         w = np.asarray(scene_desc.head_weights, np.float64)
         g_neck = body.vertex_groups.new(name=neck)
         g_root = body.vertex_groups.new(name="Root")
-        moved = np.flatnonzero(w > 0).tolist()
-        for i in moved:  # one call per distinct weight would be faster; the head has ~5k vertices
-            g_neck.add([i], float(w[i]), "REPLACE")
         g_root.add(list(range(n)), 1.0, "REPLACE")
-        for i in moved:
-            g_root.add([i], float(1.0 - w[i]), "REPLACE")
+        moved = np.flatnonzero(w > 0)
+        # in bulk: one call per distinct weight (358 for ~4,700 head vertices), exact
+        values, which = np.unique(w[moved], return_inverse=True)
+        for k, value in enumerate(values):
+            idx = moved[which == k].tolist()
+            g_neck.add(idx, float(value), "REPLACE")
+            g_root.add(idx, float(1.0 - value), "REPLACE")
         mod = body.modifiers.new("Armature", "ARMATURE")
         mod.object = arm
     body.parent = arm

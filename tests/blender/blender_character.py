@@ -42,6 +42,24 @@ def shape_values(ob) -> list[list[float]]:
 
 
 values = shape_values(body)
+
+
+def head_weight_errors(ob) -> dict:
+    """Largest difference of the body's Neck and Root vertex weights from the core's neck
+    weights (Root = 1 - Neck): the bulk weighting must be exact."""
+    import numpy as np
+
+    w = np.asarray(desc.head_weights, np.float64)
+    got = {"Neck": np.zeros(len(w)), "Root": np.zeros(len(w))}
+    names = {g.index: g.name for g in ob.vertex_groups}
+    for v in ob.data.vertices:
+        for g in v.groups:
+            got[names[g.group]][v.index] = g.weight
+    return {"neck": float(np.abs(got["Neck"] - w).max()),
+            "root": float(np.abs(got["Root"] - (1 - w)).max())}  # fmt: skip
+
+
+weights = head_weight_errors(body)
 # the board's conventions: a control's local +x is world +X, local +z is world -Z
 pb = arm.pose.bones[desc.rig.controls[0].name]
 m = arm.data.bones[pb.name].matrix_local
@@ -102,6 +120,7 @@ print(
             "reopened": reopened,
             "board": board,
             "edit_layer": edit_layer,
+            "head_weights": weights,
         }
     )
 )

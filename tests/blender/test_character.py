@@ -68,6 +68,8 @@ def test_recorded_take_drives_the_face_board_as_the_core_computes(blender, recor
     assert out["shape_names"] == list(shapes)
     assert want.max() > 0.5  # the take moves the face
     _assert_matches(out["values"], want, blender.version)
+    # the neck weights, set in bulk (one call per distinct weight), are the core's exactly
+    assert out["head_weights"]["neck"] == 0.0 and out["head_weights"]["root"] < 1e-7  # float32
     # the face board's convention: local +x is the character's left, local +z is down
     assert np.allclose(out["board"]["x_axis"], [1, 0, 0], atol=1e-6)
     assert np.allclose(out["board"]["z_axis"], [0, 0, -1], atol=1e-6)
