@@ -177,7 +177,7 @@ class FACECAST_OT_live_start(_CoreOperator, bpy.types.Operator):
         return runtime.session() is None
 
     def run(self, context):
-        from facecast.sources.live import LiveSession
+        from facecast.live import LiveSession
 
         s = _settings(context)
         rig = _rig_id(s)

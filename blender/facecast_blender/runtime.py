@@ -1,4 +1,4 @@
-"""The one live runtime: a core :class:`facecast.sources.live.LiveSession` and the timer that
+"""The one live runtime: a core :class:`facecast.live.LiveSession` and the timer that
 polls it. Created by Start, torn down by Stop, by ``unregister()`` and before a file loads."""
 
 from __future__ import annotations

@@ -13,7 +13,7 @@ from facecast.retarget.mapping import DEFAULT_MAPPING, Mapping
 from facecast.rig import ControlRig
 from facecast.sources import read_frames
 
-__all__ = ["RetargetResult", "retarget_file"]
+__all__ = ["RetargetResult", "pose_file", "retarget_file"]
 
 
 @dataclass(frozen=True)
@@ -57,3 +57,11 @@ def retarget_file(
         untracked=int((~batch.tracked).sum()),
         rig_frames=result,
     )
+
+
+def pose_file(path: str | os.PathLike):
+    """Poses for ``facecast mapping evaluate --poses`` from a frame file (as ``facecast
+    retarget`` reads it): :func:`facecast.retarget.error.poses_from_frames` of its frames."""
+    from facecast.retarget.error import poses_from_frames
+
+    return poses_from_frames(read_frames(path))

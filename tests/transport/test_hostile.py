@@ -12,11 +12,11 @@ import numpy as np
 import pytest
 
 from facecast.errors import DecodeError, FacecastError
+from facecast.live import LiveSession
 from facecast.sources import faceshift as fs
 from facecast.sources import openseeface as osf
 from facecast.sources import osc, vmc
 from facecast.sources.frame import Frame
-from facecast.sources.live import LiveSession
 from facecast.sources.livelinkface import encode_packet
 from facecast.sources.record import record
 from facecast.sources.registry import SourceSpec

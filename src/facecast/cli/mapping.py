@@ -76,7 +76,8 @@ def evaluate(
 ) -> None:
     """Measure a mapping: per-vertex error (mm) of the face through mapping + rig vs the face
     driven directly by the source weights."""
-    from facecast.retarget.error import mapping_error, pose_file
+    from facecast.pipeline import pose_file
+    from facecast.retarget.error import mapping_error
 
     report = mapping_error(mapping, rig, pose_file(poses) if poses else None)
     if as_json:

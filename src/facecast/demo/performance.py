@@ -1,31 +1,26 @@
 """A synthetic six-emotion performance in ARKit weights, built from EMFACS prototypes.
 
-The prototypes (``emfacs.json`` beside this module) list each emotion's action units and the ARKit
-weights they stand for at the apex. The performance shows the emotions in the paper's order
-(happiness, anger, disgust, surprise, fear, sadness), each with a smooth onset, an apex hold and an
-offset, separated by neutral; eyes blink between emotions; the head sways slightly and the gaze
-wanders (as eye angles and, as ARKit reports it too, eyeLook weights). Everything is
+The prototypes (``facecast.emotions``: ``data/emfacs.json``) list each emotion's action units and
+the ARKit weights they stand for at the apex. The performance shows the emotions in the paper's
+order (happiness, anger, disgust, surprise, fear, sadness), each with a smooth onset, an apex hold
+and an offset, separated by neutral; eyes blink between emotions; the head sways slightly and the
+gaze wanders (as eye angles and, as ARKit reports it too, eyeLook weights). Everything is
 deterministic, with optional tracker noise from a seeded generator.
 """
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
-from functools import cache
-from importlib import resources
 
 import numpy as np
 
 from facecast.channels import gaze_weights, get_schema
-from facecast.errors import DataFileError, FacecastError
+from facecast.emotions import EMOTIONS, prototypes
+from facecast.errors import FacecastError
 from facecast.frames import FrameBatch
 from facecast.quat import axis_angle, multiply
 
 __all__ = ["EMOTIONS", "Segment", "held_out", "prototypes", "six_emotions"]
-
-#: The paper's order of the six Ekman emotions.
-EMOTIONS = ("happiness", "anger", "disgust", "surprise", "fear", "sadness")
 
 
 @dataclass(frozen=True)
@@ -37,23 +32,6 @@ class Segment:
     apex_start: float
     apex_end: float
     end: float
-
-
-@cache
-def prototypes() -> dict[str, dict[str, float]]:
-    """ARKit weights at the apex of each emotion, from ``emfacs.json``."""
-    raw = json.loads(resources.files("facecast.demo").joinpath("emfacs.json").read_text("utf-8"))
-    arkit = get_schema("arkit52").index
-    out = {}
-    for name in EMOTIONS:
-        weights = raw["emotions"][name]["weights"]
-        unknown = set(weights) - set(arkit)
-        if unknown:  # a broken package, not user input
-            raise DataFileError(
-                f"{name} uses unknown ARKit names {sorted(unknown)}", file="emfacs.json"
-            )
-        out[name] = dict(weights)
-    return out
 
 
 def _smoothstep(x: np.ndarray) -> np.ndarray:

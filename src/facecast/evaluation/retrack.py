@@ -134,7 +134,7 @@ class RetrackReport:
 
 def _prototypes() -> np.ndarray:
     """(6, 52) ARKit prototypes in :data:`EKMAN` order."""
-    from facecast.demo.performance import prototypes
+    from facecast.emotions import prototypes
 
     idx = get_schema(_ARKIT).index
     out = np.zeros((len(EKMAN), len(idx)))

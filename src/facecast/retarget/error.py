@@ -10,7 +10,6 @@ Both faces live on the same hm08 mesh, so the distance is meaningful.
 from __future__ import annotations
 
 import itertools
-import os
 from dataclasses import dataclass
 from typing import Any
 
@@ -25,7 +24,7 @@ from facecast.retarget.mapping import Mapping
 from facecast.rig import ControlRig
 from facecast.rig.drivers import DriverMatrix
 
-__all__ = ["ErrorReport", "PoseSet", "mapping_error", "pose_file", "standard_poses"]
+__all__ = ["ErrorReport", "PoseSet", "mapping_error", "poses_from_frames", "standard_poses"]
 
 
 @dataclass(frozen=True)
@@ -40,7 +39,7 @@ class PoseSet:
 def standard_poses() -> PoseSet:
     """Each ARKit shape alone at 1.0, the six EMFACS emotion prototypes of the demo, and the 15
     pairwise blends of the emotions (half of each)."""
-    from facecast.demo.performance import EMOTIONS, prototypes
+    from facecast.emotions import EMOTIONS, prototypes
 
     schema = get_schema("arkit52")
     singles = np.eye(len(schema), dtype=np.float32)
@@ -57,15 +56,12 @@ def standard_poses() -> PoseSet:
     return PoseSet(tuple(names), np.concatenate([singles, emo, blends]), tuple(kinds))
 
 
-def pose_file(path: str | os.PathLike) -> PoseSet:
-    """Poses from a frame file (as ``facecast retarget`` reads), converted to ARKit weights; each
-    row is a pose named ``row N``."""
-    from facecast.sources import read_frames
-
-    b = read_frames(path)
-    w = b.weights @ conversion_matrix(b.schema, "arkit52")
-    names = tuple(f"row {i + 1}" for i in range(len(b)))
-    return PoseSet(names, np.clip(w, 0, 1).astype(np.float32), ("custom",) * len(b))
+def poses_from_frames(batch: FrameBatch) -> PoseSet:
+    """Poses from frames (any schema), converted to ARKit weights; each row is a pose named
+    ``row N``. ``facecast.pipeline.pose_file`` reads them from a frame file."""
+    w = batch.weights @ conversion_matrix(batch.schema, "arkit52")
+    names = tuple(f"row {i + 1}" for i in range(len(batch)))
+    return PoseSet(names, np.clip(w, 0, 1).astype(np.float32), ("custom",) * len(batch))
 
 
 def _stats(d: np.ndarray) -> dict[str, float]:

@@ -9,7 +9,7 @@ import pytest
 
 from facecast.channels import get_schema
 from facecast.errors import FacecastError
-from facecast.sources.live import LiveSession
+from facecast.live import LiveSession
 from facecast.sources.livelinkface import encode_packet
 from facecast.takes import load_take
 
