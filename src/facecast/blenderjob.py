@@ -6,7 +6,6 @@ names another)."""
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import threading
 import time
@@ -21,7 +20,9 @@ def blender_python() -> Path:
     """The Python with bpy: ``$FACECAST_BLENDER_PYTHON``, else the ``.venv-blender`` of the
     checkout this package was installed from. Never one found in the current folder: a folder
     the user merely works in could plant a script there (issue 13)."""
-    env = os.environ.get("FACECAST_BLENDER_PYTHON")
+    from facecast import config
+
+    env = config.env("FACECAST_BLENDER_PYTHON")
     if env:
         return Path(env)
     here = Path(__file__).resolve()

@@ -118,7 +118,7 @@ def find_assets(path: str | os.PathLike | None = None) -> AssetSource:
     AssetsMissing
         With the exact command that installs the data.
     """
-    given = path or os.environ.get("FACECAST_ASSETS")
+    given = path or _env_assets()
     if given:
         src = _layout(Path(given), "folder")
         if src is None:
@@ -188,10 +188,17 @@ def _ranges(groups: dict, name: str) -> np.ndarray:
     return np.concatenate([np.arange(a, b + 1) for a, b in groups[name]]).astype(np.int32)
 
 
+def _env_assets() -> str | None:
+    from facecast import config
+
+    return config.env("FACECAST_ASSETS")
+
+
 def cache_dir() -> Path:
-    """The user cache folder (``$XDG_CACHE_HOME/facecast`` or ``~/.cache/facecast``)."""
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "facecast"
+    """The user cache folder (``facecast.config.cache_dir``)."""
+    from facecast import config
+
+    return config.cache_dir()
 
 
 def _key(src: AssetSource, ethnic: dict[str, float]) -> str:
@@ -365,7 +372,7 @@ def load_assets(
     cache : path, optional
         Cache folder (default: :func:`cache_dir`).
     """
-    given = path or os.environ.get("FACECAST_ASSETS")
+    given = path or _env_assets()
     if given and str(given).endswith(".npz"):
         return _load_packed(Path(given))
     src = find_assets(path)

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import os
 import sys
 
 import typer
 
-from facecast import __version__
+from facecast import __version__, config
 from facecast.cli import (
     authoring,
     blender,
@@ -76,7 +75,7 @@ def main(argv: list[str] | None = None) -> None:
         print("facecast: interrupted", file=sys.stderr)
         sys.exit(130)
     except Exception as e:  # a bug: still one line unless asked for the traceback
-        if os.environ.get("FACECAST_DEBUG"):
+        if config.debug():
             raise
         print(
             f"facecast: internal error: {type(e).__name__}: {e} "

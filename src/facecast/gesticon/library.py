@@ -74,30 +74,21 @@ def _check_fields(fields: dict[str, Any]) -> None:
             raise GesticonError(f"tags must be a list of non-empty words, not {tags_!r}")
 
 
-def config_path() -> Path:
-    """facecast's configuration file: ``$XDG_CONFIG_HOME/facecast/config.toml``."""
-    base = os.environ.get("XDG_CONFIG_HOME") or str(Path.home() / ".config")
-    return Path(base) / "facecast" / "config.toml"
-
-
 def default_db_path() -> Path:
     """``$FACECAST_GESTICON``, else ``[gesticon] db`` in the configuration file, else
-    ``$XDG_DATA_HOME/facecast/gesticon.sqlite``."""
-    env = os.environ.get("FACECAST_GESTICON")
-    if env:
-        return Path(env)
-    cfg = config_path()
-    if cfg.is_file():
-        import tomllib
+    ``gesticon.sqlite`` in the data folder (``facecast.config``)."""
+    from facecast import config
 
-        try:
-            db = tomllib.loads(cfg.read_text("utf-8")).get("gesticon", {}).get("db")
-        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
-            raise GesticonError(f"bad configuration: {e}", file=str(cfg)) from e
-        if db:
-            return Path(db).expanduser()
-    base = os.environ.get("XDG_DATA_HOME") or str(Path.home() / ".local" / "share")
-    return Path(base) / "facecast" / "gesticon.sqlite"
+    given = config.env("FACECAST_GESTICON")
+    if given:
+        return Path(given)
+    try:
+        db = config.settings().get("gesticon", {}).get("db")
+    except FacecastError as e:
+        raise GesticonError(e.message, file=e.file) from e
+    if db:
+        return Path(db).expanduser()
+    return config.data_dir() / "gesticon.sqlite"
 
 
 metadata = MetaData()

@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from facecast import config
 from facecast.channels import get_schema
 from facecast.errors import FacecastError
 from facecast.frames import FrameBatch
@@ -78,7 +79,7 @@ def find_model(model: str | os.PathLike | None = None) -> Path:
         A named file that does not exist, or no bundle anywhere (the message says how to install
         it), or a bundled file whose checksum is not the recorded one.
     """
-    named = model if model is not None else os.environ.get("FACECAST_MEDIAPIPE_MODEL") or None
+    named = model if model is not None else config.env("FACECAST_MEDIAPIPE_MODEL")
     if named is not None:
         path = Path(named)
         if not path.is_file():
@@ -137,7 +138,7 @@ def _import():
 def _quiet_native():
     """Silence what the native runtime prints on fd 2 (LiteRT's INFO lines) unless
     ``$FACECAST_DEBUG`` is set; Python exceptions still propagate."""
-    if os.environ.get("FACECAST_DEBUG"):
+    if config.debug():
         yield
         return
     saved = os.dup(2)

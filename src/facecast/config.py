@@ -1,0 +1,95 @@
+"""facecast's configuration in one place: the environment variables it reads, its folders and
+its configuration file.
+
+=========================== =================================================================
+variable                    meaning
+=========================== =================================================================
+``FACECAST_ASSETS``         the MakeHuman data folder or packed ``.npz`` (``--assets``)
+``FACECAST_GESTICON``       the clip library (path or SQLAlchemy URL; ``--db``)
+``FACECAST_BLENDER_PYTHON`` a Python with Blender's ``bpy`` wheel and ``facecast_blender``
+``FACECAST_MEDIAPIPE_MODEL`` another ``face_landmarker.task`` (``--model``)
+``FACECAST_DEBUG``          set: a failure prints its traceback, not only its one line
+=========================== =================================================================
+
+Folders follow the XDG base directories (``$XDG_CONFIG_HOME``, ``$XDG_DATA_HOME``,
+``$XDG_CACHE_HOME``, defaulting to ``~/.config``, ``~/.local/share``, ``~/.cache``), each with a
+``facecast`` folder. The configuration file is ``config.toml`` in the config folder; today it
+holds ``[gesticon] db``.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+from facecast.errors import DataFileError
+
+__all__ = [
+    "ENV",
+    "cache_dir",
+    "config_path",
+    "data_dir",
+    "debug",
+    "env",
+    "settings",
+]
+
+#: every environment variable facecast reads, with what it means
+ENV = {
+    "FACECAST_ASSETS": "the MakeHuman data folder or packed .npz",
+    "FACECAST_GESTICON": "the clip library (path or SQLAlchemy URL)",
+    "FACECAST_BLENDER_PYTHON": "a Python with Blender's bpy wheel and facecast_blender",
+    "FACECAST_MEDIAPIPE_MODEL": "another face_landmarker.task",
+    "FACECAST_DEBUG": "set: failures print their traceback",
+}
+
+
+def env(name: str) -> str | None:
+    """The value of one of facecast's environment variables (:data:`ENV`), None when unset or
+    empty."""
+    if name not in ENV:
+        raise KeyError(f"{name} is not one of facecast's environment variables")
+    return os.environ.get(name) or None
+
+
+def debug() -> bool:
+    return env("FACECAST_DEBUG") is not None
+
+
+def _base(var: str, default: str) -> Path:
+    return Path(os.environ.get(var) or str(Path.home() / default)) / "facecast"
+
+
+def config_path() -> Path:
+    """``$XDG_CONFIG_HOME/facecast/config.toml``."""
+    return _base("XDG_CONFIG_HOME", ".config") / "config.toml"
+
+
+def data_dir() -> Path:
+    """``$XDG_DATA_HOME/facecast`` (the default clip library lives here)."""
+    return _base("XDG_DATA_HOME", ".local/share")
+
+
+def cache_dir() -> Path:
+    """``$XDG_CACHE_HOME/facecast`` (the converted character data)."""
+    return _base("XDG_CACHE_HOME", ".cache")
+
+
+def settings() -> dict[str, Any]:
+    """The configuration file's contents (empty when there is none).
+
+    Raises
+    ------
+    DataFileError
+        A file that is not TOML (naming it).
+    """
+    import tomllib
+
+    path = config_path()
+    if not path.is_file():
+        return {}
+    try:
+        return tomllib.loads(path.read_text("utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+        raise DataFileError(f"bad configuration: {e}", file=str(path)) from e
