@@ -251,21 +251,18 @@ class FACECAST_OT_record_stop(_CoreOperator, bpy.types.Operator):
         return s is not None and s.recording
 
     def run(self, context):
-        from facecast.anim.edit import punch_in
-        from facecast.anim.ops import bake_take
-        from facecast.takes import load_take
+        from facecast.app import Punch, finish_recording
 
         s = _settings(context)
-        path = Path(context.scene.get("facecast_recording", ""))
-        runtime.session().stop_recording()
-        rig = _rig_id(s)
-        bake_take(path, fps=context.scene.render.fps, mapping=s.mapping, rig=rig)
+        punch = None
         if s.use_range and s.take_path:
-            base = load_take(bpy.path.abspath(s.take_path))
             region = None if s.region == "ALL" else s.region
-            new = punch_in(base, load_take(path), s.punch_start, s.punch_end, region, s.blend)
-            new.save(bpy.path.abspath(s.take_path))
-            path = Path(bpy.path.abspath(s.take_path))
+            punch = Punch(bpy.path.abspath(s.take_path), s.punch_start, s.punch_end, region,
+                          s.blend)  # fmt: skip
+        path = finish_recording(
+            runtime.session(), context.scene.get("facecast_recording", ""),
+            context.scene.render.fps, s.mapping, _rig_id(s), punch,
+        )  # fmt: skip
         if s.board is not None:
             load_take_on_board(context, path)
         self.report({"INFO"}, f"take saved: {path}")
@@ -307,12 +304,12 @@ class FACECAST_OT_resolve(_CoreOperator, bpy.types.Operator):
         return bool(_settings(context).take_path) and _settings(context).board is not None
 
     def run(self, context):
-        from facecast.anim.ops import bake_take
+        from facecast.app import resolve_take
 
         s = _settings(context)
-        rig = _rig_id(s)
-        bake_take(bpy.path.abspath(s.take_path), context.scene.render.fps, s.mapping, rig)
-        load_take_on_board(context, bpy.path.abspath(s.take_path))
+        path = resolve_take(bpy.path.abspath(s.take_path), s.mapping, context.scene.render.fps,
+                            _rig_id(s))  # fmt: skip
+        load_take_on_board(context, path)
 
 
 def _mapping_file(s) -> Path:

@@ -27,7 +27,8 @@ def _layers() -> dict[str, int]:
 
 def _package(path) -> str:
     rel = path.relative_to(SRC).parts
-    return rel[0].removesuffix(".py")
+    name = rel[0].removesuffix(".py")
+    return "facecast" if name == "__init__" else name  # the package root: the public API
 
 
 def _imports():
@@ -51,7 +52,7 @@ def _imports():
 
 def test_every_package_has_a_layer():
     layers = _layers()
-    packages = {_package(p) for p in SRC.rglob("*.py")} - {"__init__", "__main__"}
+    packages = {_package(p) for p in SRC.rglob("*.py")} - {"__main__"}
     assert sorted(packages - set(layers)) == []
 
 

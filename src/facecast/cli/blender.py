@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import re
-import tempfile
-from contextlib import contextmanager
 from pathlib import Path
 
 import typer
@@ -36,21 +34,6 @@ def register(app: typer.Typer) -> None:
     app.command("render")(render)
 
 
-@contextmanager
-def _take(take: Path):
-    """The path of a baked take for the job: the take itself, or a temporary one baked in memory
-    from any other frame file (``facecast.anim.ops.baked_take``)."""
-    if not take.exists():
-        raise FacecastError("no such take", file=str(take))
-    if take.suffix.lower() in (".fctake", ".journal"):
-        yield str(take.resolve())
-        return
-    from facecast.anim.ops import baked_take
-
-    with tempfile.TemporaryDirectory() as tmp:
-        yield str(baked_take(take).save(Path(tmp) / f"{take.stem}.fctake"))
-
-
 def blend(
     take: Path = typer.Argument(..., help="A baked take (.fctake)."),
     output: Path = typer.Option(..., "-o", "--output", help="The .blend to write."),
@@ -62,12 +45,9 @@ def blend(
     """Write a Blender scene: the character, its face board and the take as its action."""
     if output.suffix != ".blend":
         raise FacecastError("the output must end in .blend", file=str(output))
-    from facecast.blenderjob import run_job
+    from facecast.app import blend_take
 
-    with _take(take) as path:
-        job = {"take": path, "blend": str(output.resolve()), "assets": assets, "direct": direct,
-               "gaze": _gaze(gaze)}  # fmt: skip
-        r = run_job(job)
+    r = blend_take(take, output, assets, direct, _gaze(gaze))
     emit(as_json, r, f"{r['frames']} frames at {r['fps']} fps -> {r['blend']}")
 
 
@@ -103,19 +83,12 @@ def render(
         raise FacecastError("--side-video needs a video output (.mp4)", file=str(output))
     if side_video is not None and not side_video.exists():
         raise FacecastError("no such video", file=str(side_video))
-    from facecast.blenderjob import run_job
+    from facecast.app import render_take
 
-    job = {
-        ("frames_dir" if sequence else "render"): str(output.resolve()),
-        "engine": engine,
-        "size": [int(m[1]), int(m[2])],
-        "side_video": str(side_video.resolve()) if side_video else None,
-        "assets": assets,
-        "direct": direct,
-        "gaze": _gaze(gaze),
-    }
-    with progress_bar("rendering", "frames", quiet or as_json) as update, _take(take) as path:
-        r = run_job({**job, "take": path}, progress=update)
+    size_wh = (int(m[1]), int(m[2]))
+    with progress_bar("rendering", "frames", quiet or as_json) as update:
+        r = render_take(take, output, engine, size_wh, side_video, assets, direct, _gaze(gaze),
+                        progress=update)  # fmt: skip
     fps = r["frames"] / r["render_s"] if r["render_s"] else 0.0
     emit(
         as_json,

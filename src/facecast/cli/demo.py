@@ -98,19 +98,11 @@ def _run(con: Console, out: Path, step) -> None:
 
 def _blender(con: Console, take: Path, out: Path, step) -> None:
     """The take in Blender: a .blend and a rendered video, through the bpy wheel."""
-    from facecast.blenderjob import run_job
+    from facecast.app import render_take
     from facecast.errors import FacecastError
 
     try:
-        r = run_job(
-            {
-                "take": str(take.resolve()),
-                "blend": str((out / "take.blend").resolve()),
-                "render": str((out / "take.mp4").resolve()),
-                "engine": "workbench",
-                "size": [320, 240],
-            }
-        )
+        r = render_take(take, out / "take.mp4", size=(320, 240), blend=out / "take.blend")
     except FacecastError as e:  # no bpy here (make blender-env): everything else still ran
         con.print(f"\n[yellow]Blender step skipped[/yellow]: {_q(e)}")
         return
@@ -120,15 +112,7 @@ def _blender(con: Console, take: Path, out: Path, step) -> None:
         f"{r['render_s']:.0f} s -> {_q(r['video'])}"
     )
     step(4)
-    direct = run_job(
-        {
-            "take": str(take.resolve()),
-            "render": str((out / "take_direct.mp4").resolve()),
-            "engine": "workbench",
-            "size": [320, 240],
-            "direct": True,
-        }
-    )
+    direct = render_take(take, out / "take_direct.mp4", size=(320, 240), direct=True)
     con.print(
         f"rendered --direct (the tracker's weights on the shapes, no mapping or rig) in "
         f"{direct['render_s']:.0f} s -> {_q(direct['video'])}"

@@ -1,0 +1,145 @@
+"""The services layer: what the command line and the Blender extension both do, one call each.
+
+The CLI (``facecast.cli``) and the extension (``blender/facecast_blender``) parse their input,
+call one of these and show the result; neither chains core calls of its own.
+
+- :func:`finish_recording` — stop a live session's recording, bake the take, and optionally
+  punch it into another take's range and region (the extension's *Stop Recording*);
+- :func:`resolve_take` — re-bake a take with another mapping, its edit layers kept (the
+  extension's *Re-solve*, ``facecast bake -m``);
+- :func:`blend_take` and :func:`render_take` — a take (or any frame file) as a ``.blend`` or a
+  rendered video through the bpy wheel (``facecast blend``, ``facecast render``, the demo);
+- the rest of the authoring and capture calls are already single calls:
+  :func:`facecast.anim.ops.bake_take`, :func:`~facecast.anim.ops.simplify_take`,
+  :func:`facecast.pipeline.retarget_file`, :func:`facecast.sources.record.record`,
+  :func:`facecast.sources.send.send_frames`, :func:`facecast.demo.run.run_demo`.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+
+from facecast.errors import FacecastError
+
+__all__ = ["Punch", "blend_take", "finish_recording", "render_take", "resolve_take"]
+
+
+@dataclass(frozen=True)
+class Punch:
+    """Where a new recording goes into an existing take: frames ``start``–``end`` of ``take``,
+    one ``region`` (None: the whole face), crossfaded over ``blend`` frames at both ends."""
+
+    take: str | os.PathLike
+    start: int
+    end: int
+    region: str | None = None
+    blend: int = 5
+
+
+def finish_recording(
+    session,
+    path: str | os.PathLike,
+    fps: float,
+    mapping: str,
+    rig: str | None = None,
+    punch: Punch | None = None,
+) -> Path:
+    """Stop ``session``'s recording (a :class:`facecast.live.LiveSession` recording into
+    ``path``), bake the new take at ``fps`` with ``mapping``; with ``punch``, replace that range
+    and region of the punched take by it (undoable with ``facecast edit undo``). Returns the take
+    to show: the new one, or the punched one."""
+    from facecast.anim.edit import History, punch_in
+    from facecast.anim.ops import bake_take
+    from facecast.takes import load_take
+
+    session.stop_recording()
+    path = Path(path)
+    new = bake_take(path, fps=fps, mapping=mapping, rig=rig)
+    if punch is None:
+        return path
+    target = Path(punch.take)
+    merged = punch_in(load_take(target), new, punch.start, punch.end, punch.region, punch.blend)
+    return History(target).apply(merged)
+
+
+def resolve_take(
+    path: str | os.PathLike, mapping: str, fps: float = 30.0, rig: str | None = None
+) -> Path:
+    """Bake ``path``'s raw frames again with ``mapping``; the edit layers are kept and re-applied
+    over the new capture, and the change is undoable (:func:`facecast.anim.ops.bake_take`)."""
+    from facecast.anim.ops import bake_take
+
+    bake_take(path, fps, mapping, rig)
+    return Path(path)
+
+
+@contextmanager
+def _baked_path(take: str | os.PathLike) -> Iterator[str]:
+    """The path of a baked take for a Blender job: the take itself, or a temporary one baked in
+    memory from any other frame file (:func:`facecast.anim.ops.baked_take`)."""
+    take = Path(take)
+    if not take.exists():
+        raise FacecastError("no such take", file=str(take))
+    if take.suffix.lower() in (".fctake", ".journal"):
+        yield str(take.resolve())
+        return
+    from facecast.anim.ops import baked_take
+
+    with tempfile.TemporaryDirectory() as tmp:
+        yield str(baked_take(take).save(Path(tmp) / f"{take.stem}.fctake"))
+
+
+def blend_take(
+    take: str | os.PathLike,
+    output: str | os.PathLike,
+    assets: str | None = None,
+    direct: bool = False,
+    gaze: str = "rotation",
+) -> dict:
+    """Write ``output`` (.blend): the character, its face board and the take (capture track,
+    edit action, layer tracks). Returns the job's result (``frames``, ``fps``, ``blend``)."""
+    from facecast.blenderjob import run_job
+
+    with _baked_path(take) as path:
+        return run_job({"take": path, "blend": str(Path(output).resolve()), "assets": assets,
+                        "direct": direct, "gaze": gaze})  # fmt: skip
+
+
+def render_take(
+    take: str | os.PathLike,
+    output: str | os.PathLike,
+    engine: str = "workbench",
+    size: tuple[int, int] = (640, 480),
+    side_video: str | os.PathLike | None = None,
+    assets: str | None = None,
+    direct: bool = False,
+    gaze: str = "rotation",
+    progress: Callable[[int, int], None] | None = None,
+    blend: str | os.PathLike | None = None,
+) -> dict:
+    """Render the take on the character: an ``.mp4`` (encoded by ffmpeg, optionally beside
+    ``side_video``) or, for a folder, a PNG sequence; with ``blend``, the same Blender run also
+    writes that ``.blend``. Returns the job's result (``frames``, ``fps``, ``render_s``,
+    ``video`` or ``frames_dir``, ``blend``); ``progress(done, total)`` per frame."""
+    from facecast.blenderjob import run_job
+
+    output = Path(output)
+    sequence = output.suffix == "" or output.is_dir()
+    job = {
+        ("frames_dir" if sequence else "render"): str(output.resolve()),
+        "engine": engine,
+        "size": [int(size[0]), int(size[1])],
+        "side_video": str(Path(side_video).resolve()) if side_video else None,
+        "assets": assets,
+        "direct": direct,
+        "gaze": gaze,
+    }
+    if blend is not None:
+        job["blend"] = str(Path(blend).resolve())
+    with _baked_path(take) as path:
+        return run_job({**job, "take": path}, progress=progress)
