@@ -13,38 +13,20 @@ from bpy.props import (
     StringProperty,
 )
 
+from facecast.anim.edit import REGIONS as _REGIONS
+from facecast.app import ENGINES as _ENGINES
+from facecast.app import GAZE_MODES as _GAZE
 from facecast.retarget.mapping import DEFAULT_MAPPING
+from facecast.rig import load_rig, rig_ids
+from facecast.sources.registry import SOURCES as _SOURCES
 
-SOURCES = [
-    ("livelinkface", "Live Link Face", "Apple ARKit through Epic's Live Link Face app (UDP)"),
-    ("faceshift", "FaceShift (TCP)", "FaceShift Studio's network stream, as in the paper"),
-    ("faceshift-udp", "FaceShift (UDP)", "FaceShift Studio, UDP"),
-    ("vmc", "VMC", "Virtual Motion Capture protocol (OSC over UDP)"),
-    ("openseeface", "OpenSeeFace", "OpenSeeFace tracker (UDP)"),
-]
-RIGS = [
-    ("mhx-panel", "MHX face panel", "The paper's face board: 20 panel controls"),
-    ("arkit-board", "ARKit board", "One slider per ARKit blendshape"),
-]
-REGIONS = [
-    ("ALL", "Whole face", ""),
-    ("brows", "Brows", ""),
-    ("eyes", "Eyes", ""),
-    ("mouth", "Mouth", ""),
-    ("jaw", "Jaw", ""),
-    ("head", "Head", ""),
-]
-ENGINES = [
-    ("workbench", "Workbench", "Fast preview render"),
-    ("eevee", "EEVEE", "Real-time engine (slow headless)"),
-    ("cycles", "Cycles", "Path tracer (CPU)"),
-]
-
-
-GAZE_MODES = [
-    ("rotation", "Eye rotation", "Each eye bone turns by the tracker's eye angles"),
-    ("target", "Gaze target", "Both eyes aim at a Gaze bone in front of the face (MHX rig)"),
-]
+# every menu from the core's registries: nothing typed twice
+SOURCES = [(s.name, s.label or s.name, s.description) for s in _SOURCES.values()]
+RIGS = [(r, r, load_rig(r).description.split(":")[0][:200]) for r in rig_ids()]
+REGIONS = [("ALL", "Whole face", "")] + [(r, r.title(), "") for r in _REGIONS]
+ENGINES = [(e, {"eevee": "EEVEE"}.get(e, e.title()), d) for e, d in _ENGINES.items()]
+GAZE_MODES = [(g, {"rotation": "Eye rotation", "target": "Gaze target"}.get(g, g), d)
+              for g, d in _GAZE.items()]  # fmt: skip
 
 
 class FacecastClip(bpy.types.PropertyGroup):

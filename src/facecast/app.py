@@ -26,7 +26,27 @@ from pathlib import Path
 
 from facecast.errors import FacecastError
 
-__all__ = ["Punch", "blend_take", "finish_recording", "render_take", "resolve_take"]
+__all__ = [
+    "ENGINES",
+    "GAZE_MODES",
+    "Punch",
+    "blend_take",
+    "finish_recording",
+    "render_take",
+    "resolve_take",
+]
+
+#: render engines: name → what it is (the CLI's --engine, the extension's menu)
+ENGINES = {
+    "workbench": "Fast preview render",
+    "eevee": "Real-time engine (slow headless)",
+    "cycles": "Path tracer (CPU)",
+}
+#: how the eyes follow a take: name → what it does (--gaze, the extension's menu)
+GAZE_MODES = {
+    "rotation": "Each eye bone turns by the tracker's eye angles",
+    "target": "Both eyes aim at a Gaze bone in front of the face (MHX rig)",
+}
 
 
 @dataclass(frozen=True)

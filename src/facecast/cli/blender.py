@@ -24,8 +24,10 @@ GAZE_HELP = (
 
 
 def _gaze(gaze: str) -> str:
-    if gaze not in ("rotation", "target"):
-        raise FacecastError(f"--gaze must be rotation or target (not {gaze!r})")
+    from facecast.app import GAZE_MODES
+
+    if gaze not in GAZE_MODES:
+        raise FacecastError(f"--gaze must be {' or '.join(GAZE_MODES)} (not {gaze!r})")
     return gaze
 
 
@@ -74,8 +76,10 @@ def render(
     m = re.fullmatch(r"(\d+)x(\d+)", size)
     if not m or min(int(m[1]), int(m[2])) < 16:
         raise FacecastError(f"--size must be WIDTHxHEIGHT, e.g. 640x480 (not {size!r})")
-    if engine not in ("workbench", "eevee", "cycles"):
-        raise FacecastError(f"--engine must be workbench, eevee or cycles (not {engine!r})")
+    from facecast.app import ENGINES
+
+    if engine not in ENGINES:
+        raise FacecastError(f"--engine must be {', '.join(ENGINES)} (not {engine!r})")
     sequence = output.suffix == "" or output.is_dir()
     if not sequence and output.suffix != ".mp4":
         raise FacecastError("the output must end in .mp4 or be a folder", file=str(output))

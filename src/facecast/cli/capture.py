@@ -16,11 +16,11 @@ from rich.table import Table
 
 from facecast.cli import emit, json_option, plain
 from facecast.errors import FacecastError
-from facecast.sources.registry import SOURCES
+from facecast.sources.registry import SOURCES, VIDEO_SOURCES
 from facecast.sources.send import PROTOCOLS
 from facecast.sources.transport import Receiver
 
-SOURCE_HELP = "Source: " + ", ".join([*SOURCES, "mediapipe"])
+SOURCE_HELP = "Source: " + ", ".join([*SOURCES, *VIDEO_SOURCES])
 PROTOCOL_HELP = "Protocol: " + ", ".join(PROTOCOLS)
 JSON = json_option()
 
@@ -87,11 +87,11 @@ def _stop_on_signals():
 
 
 def _angles(q) -> tuple[float, float, float]:
-    w, x, y, z = q
-    yaw = math.degrees(math.atan2(2 * (x * z + w * y), 1 - 2 * (x * x + y * y)))
-    pitch = math.degrees(math.asin(max(-1.0, min(1.0, -2 * (y * z - w * x)))))
-    roll = math.degrees(math.atan2(2 * (x * y + w * z), 1 - 2 * (x * x + z * z)))
-    return yaw, pitch, roll
+    """Head yaw, pitch, roll in degrees (``facecast.quat.yaw_pitch_roll``)."""
+    from facecast.quat import yaw_pitch_roll
+
+    yaw, pitch, roll = np.degrees(yaw_pitch_roll(q)[0])
+    return float(yaw), float(pitch), float(roll)
 
 
 def _view(rx: Receiver, extra: str = "") -> Table:

@@ -33,7 +33,7 @@ import numpy as np
 from facecast.channels import get_schema
 from facecast.errors import DecodeError, InputFileError
 from facecast.frames import FrameBatch
-from facecast.quat import axis_angle, multiply
+from facecast.quat import axis_angle, multiply, yaw_pitch_roll
 from facecast.sources.frame import Frame
 from facecast.sources.tabular import Table, check_row_lengths, numeric_columns, read_table
 from facecast.textfiles import write_atomic
@@ -304,16 +304,7 @@ def angles_from_pose(head: np.ndarray, eyes: np.ndarray) -> np.ndarray:
         RightEyePitch, RightEyeRoll (0).
     """
     q = np.asarray(head, dtype=np.float64)
-    w, x, y, z = q.T
-    # rotation matrix of q; R = Ry(yaw) Rx(pitch) Rz(roll) → pitch = asin(−R[1, 2])
-    r12 = 2 * (y * z - w * x)
-    r02 = 2 * (x * z + w * y)
-    r22 = 1 - 2 * (x * x + y * y)
-    r10 = 2 * (x * y + w * z)
-    r11 = 1 - 2 * (x * x + z * z)
-    pitch = np.arcsin(np.clip(-r12, -1, 1))
-    yaw = np.arctan2(r02, r22)
-    roll = np.arctan2(r10, r11)
+    yaw, pitch, roll = yaw_pitch_roll(q).T
     e = np.radians(np.asarray(eyes, dtype=np.float64))
     zero = np.zeros(len(q))
     return np.stack([yaw, pitch, roll, e[:, 1], e[:, 0], zero, e[:, 3], e[:, 2], zero], axis=1)

@@ -88,6 +88,7 @@ class SourceSpec:
     description: str
     hello: bytes = b""  # sent on connecting (TCP client): FaceShift's names request
     follow: str = ""  # what tells several senders on one port apart: "subject", "face_id", "sender"
+    label: str = ""  # a short name for menus (the extension's source list)
 
     def stream_key(self, frame: Frame) -> str | None:
         """The stream a decoded frame belongs to (None: one stream only, or keyed by sender)."""
@@ -106,6 +107,7 @@ SOURCES: dict[str, SourceSpec] = {
             FaceShiftStreamDecoder,
             "FaceShift Studio, TCP (Studio is the server); asks for the blendshape names",
             faceshift.encode_command("send_blendshape_names"),
+            label="FaceShift (TCP)",
         ),
         SourceSpec(
             "faceshift-tcp-server",
@@ -113,8 +115,16 @@ SOURCES: dict[str, SourceSpec] = {
             33433,
             FaceShiftStreamDecoder,
             "FaceShift stream from a sender that connects to facecast",
+            label="FaceShift (TCP in)",
         ),
-        SourceSpec("faceshift-udp", "udp", 33433, FaceShiftDatagramDecoder, "FaceShift over UDP"),
+        SourceSpec(
+            "faceshift-udp",
+            "udp",
+            33433,
+            FaceShiftDatagramDecoder,
+            "FaceShift over UDP",
+            label="FaceShift (UDP)",
+        ),
         SourceSpec(
             "livelinkface",
             "udp",
@@ -122,6 +132,7 @@ SOURCES: dict[str, SourceSpec] = {
             LiveLinkFaceDecoder,
             "Epic Live Link Face (ARKit), UDP v6",
             follow="subject",
+            label="Live Link Face",
         ),
         SourceSpec(
             "vmc",
@@ -130,6 +141,7 @@ SOURCES: dict[str, SourceSpec] = {
             VMCDecoder,
             "VMC protocol (OSC over UDP), as Marionette",
             follow="sender",
+            label="VMC",
         ),
         SourceSpec(
             "openseeface",
@@ -138,6 +150,10 @@ SOURCES: dict[str, SourceSpec] = {
             OpenSeeFaceDecoder,
             "OpenSeeFace facetracker.py",
             follow="face_id",
+            label="OpenSeeFace",
         ),
     )
 }
+
+#: sources that are not network streams: name → what it is (the CLI's record/listen take them)
+VIDEO_SOURCES = {"mediapipe": "MediaPipe Face Landmarker on a video file or a webcam"}

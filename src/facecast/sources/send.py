@@ -20,16 +20,22 @@ from facecast.checks import positive
 from facecast.errors import FacecastError
 from facecast.frames import FrameBatch
 from facecast.sources import faceshift, livelinkface, openseeface, vmc
+from facecast.sources.registry import SOURCES
 
 __all__ = ["PROTOCOLS", "SendResult", "encode_frames", "send_frames"]
 
-#: protocol → (transport, default port)
+#: protocol → the receiving source it feeds (``facecast.sources.registry``), whose port it uses
+_RECEIVER = {
+    "faceshift": "faceshift",
+    "faceshift-udp": "faceshift-udp",
+    "livelinkface": "livelinkface",
+    "vmc": "vmc",
+    "openseeface": "openseeface",
+}
+#: protocol → (transport, default port): the port is the receiving source's own
 PROTOCOLS = {
-    "faceshift": ("tcp", 33433),
-    "faceshift-udp": ("udp", 33433),
-    "livelinkface": ("udp", 11111),
-    "vmc": ("udp", 39539),
-    "openseeface": ("udp", 11573),
+    p: ("udp" if SOURCES[r].transport == "udp" else "tcp", SOURCES[r].default_port)
+    for p, r in _RECEIVER.items()
 }
 
 
