@@ -17,6 +17,7 @@ ALLOWED = {
     ("archive.py", "_npy_header"): "read_npy converts it to the caller's error with the file",
     ("sources/livelinkface.py", "timecode_seconds"): "callers name the row and column",
     ("sources/files.py", "read_frames"): "AssertionError: unreachable (the generic reader)",
+    ("config.py", "env"): "KeyError: a programmer's typo of a variable name, not user input",
 }
 
 
