@@ -108,8 +108,7 @@ def simplify_take(
     take = baked_take(path)
     if take.curves is None:
         raise TakeError("the take has no curves yet: run facecast bake first", file=os.fspath(path))
-    if output is None and Path(path).suffix.lower() != ".fctake":
-        output = take_output(path)  # never over a frame file or a journal
+    output = output or take_output(path)  # never over a frame file or a journal
     cs = take.curves
     curves = curves_from_set(cs)
     first = min(float(c.x[0]) for c in curves.values() if len(c))
@@ -126,7 +125,7 @@ def simplify_take(
     out = take.with_curves(set_from_curves(res.curves, cs.fps, meta))
     from facecast.anim.edit import History
 
-    target = History(output or path).apply(out)  # undoable
+    target = History(output).apply(out)  # undoable
     return SimplifyReport(out, cs.keys, res.keys_after, res.worst(), target)
 
 

@@ -30,10 +30,9 @@ def _apply(take: Path, op, output: Path | None, message: str, as_json: bool = Fa
     from facecast.sources.files import take_output
 
     t = baked_take(take)
-    if output is None and take.suffix.lower() != ".fctake":
-        output = take_output(take)
+    target = output or take_output(take)  # the take itself, or FILE.fctake beside a frame file
     edited = op(t)
-    path = History(take if output is None else output).apply(edited)
+    path = History(target).apply(edited)
     if as_json:
         from facecast.anim.edit import layers
 

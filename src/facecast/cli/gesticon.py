@@ -132,9 +132,7 @@ def insert_(
 
     target = baked_take(take)  # a take, or any frame file (its take is written beside it)
     out = insert_curves(target, _lib(db).take(clip), frame, blend)
-    if output is None and take.suffix.lower() != ".fctake":
-        output = take_output(take)
-    path = History(output or take).apply(out)  # undoable (edit undo)
+    path = History(output or take_output(take)).apply(out)  # undoable (edit undo)
     typer.echo(f"inserted clip {clip} at frame {frame} -> {path}")
 
 
