@@ -55,8 +55,8 @@ def main() -> None:
     ap.add_argument("--write-readme", action="store_true")
     ap.add_argument("--render-frames", type=int, default=10)
     args = ap.parse_args()
-    from facecast.anim.ops import bake_take
     from facecast.demo.performance import six_emotions
+    from facecast.pipeline import bake_take
     from facecast.takes import Take
 
     lines = [

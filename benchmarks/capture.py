@@ -26,9 +26,9 @@ import numpy as np
 from facecast.frames import FrameBatch
 from facecast.sources import openseeface as osf
 from facecast.sources import vmc
+from facecast.sources.encode import encode_frames
 from facecast.sources.livelinkface import LiveLinkFaceDecoder
 from facecast.sources.registry import FaceShiftDatagramDecoder
-from facecast.sources.send import encode_frames
 from facecast.sources.transport import Receiver
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))

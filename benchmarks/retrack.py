@@ -83,8 +83,7 @@ NAMES = {"paper": "`paper`", "paper-fit": "`paper-fit`", "auto": "`auto`", "dire
 def judge_take(tmp: Path, name: str, batch, segments) -> tuple[dict, dict]:
     """Bake ``batch`` with every mapping, render each and the direct render at 320×240, and
     re-track them; returns ({kind: report}, {kind: (take, video)})."""
-    from facecast.anim.ops import bake_take
-    from facecast.evaluation.retrack import retrack
+    from facecast.pipeline import bake_take, retrack
     from facecast.takes import Take
 
     labels = [[s.start, s.end, s.emotion] for s in segments]

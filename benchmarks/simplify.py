@@ -24,7 +24,7 @@ import numpy as np
 from facecast.anim.bake import bake
 from facecast.anim.simplify import rdp, simplify_samples
 from facecast.demo.performance import six_emotions
-from facecast.sources import read_frames
+from facecast.formats import read_frames
 from facecast.takes import Take
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))

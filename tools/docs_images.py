@@ -29,8 +29,8 @@ def emotion_grid(tmp: Path, raw: Path, batch, segments, size=(240, 180)) -> Path
     import cv2
     import numpy as np
 
-    from facecast.anim.ops import bake_take
     from facecast.blenderjob import run_job
+    from facecast.pipeline import bake_take
 
     frames = [round((s.apex_start + s.apex_end) / 2 * 30) for s in segments]
     rows = []
@@ -60,9 +60,9 @@ def emotion_grid(tmp: Path, raw: Path, batch, segments, size=(240, 180)) -> Path
 
 
 def main() -> None:
-    from facecast.anim.ops import bake_take
     from facecast.blenderjob import run_job
     from facecast.demo.performance import six_emotions
+    from facecast.pipeline import bake_take
     from facecast.retarget import DEFAULT_MAPPING
     from facecast.takes import Take
 

@@ -281,7 +281,7 @@ class FACECAST_OT_simplify(_CoreOperator, bpy.types.Operator):
         return bool(_settings(context).take_path) and _settings(context).board is not None
 
     def run(self, context):
-        from facecast.anim.ops import simplify_take
+        from facecast.pipeline import simplify_take
 
         s = _settings(context)
         r = simplify_take(bpy.path.abspath(s.take_path), self.max_error, align=s.align)

@@ -10,9 +10,9 @@ call one of these and show the result; neither chains core calls of its own.
 - :func:`blend_take` and :func:`render_take` — a take (or any frame file) as a ``.blend`` or a
   rendered video through the bpy wheel (``facecast blend``, ``facecast render``, the demo);
 - the rest of the authoring and capture calls are already single calls:
-  :func:`facecast.anim.ops.bake_take`, :func:`~facecast.anim.ops.simplify_take`,
+  :func:`facecast.pipeline.bake_take`, :func:`~facecast.pipeline.simplify_take`,
   :func:`facecast.pipeline.retarget_file`, :func:`facecast.sources.record.record`,
-  :func:`facecast.sources.send.send_frames`, :func:`facecast.demo.run.run_demo`.
+  :func:`facecast.sources.transport.send_frames`, :func:`facecast.demo.run.run_demo`.
 """
 
 from __future__ import annotations
@@ -74,7 +74,7 @@ def finish_recording(
     and region of the punched take by it (undoable with ``facecast edit undo``). Returns the take
     to show: the new one, or the punched one."""
     from facecast.anim.edit import History, punch_in
-    from facecast.anim.ops import bake_take
+    from facecast.pipeline import bake_take
     from facecast.takes import load_take
 
     session.stop_recording()
@@ -91,8 +91,8 @@ def resolve_take(
     path: str | os.PathLike, mapping: str, fps: float = 30.0, rig: str | None = None
 ) -> Path:
     """Bake ``path``'s raw frames again with ``mapping``; the edit layers are kept and re-applied
-    over the new capture, and the change is undoable (:func:`facecast.anim.ops.bake_take`)."""
-    from facecast.anim.ops import bake_take
+    over the new capture, and the change is undoable (:func:`facecast.pipeline.bake_take`)."""
+    from facecast.pipeline import bake_take
 
     bake_take(path, fps, mapping, rig)
     return Path(path)
@@ -101,14 +101,14 @@ def resolve_take(
 @contextmanager
 def _baked_path(take: str | os.PathLike) -> Iterator[str]:
     """The path of a baked take for a Blender job: the take itself, or a temporary one baked in
-    memory from any other frame file (:func:`facecast.anim.ops.baked_take`)."""
+    memory from any other frame file (:func:`facecast.pipeline.baked_take`)."""
     take = Path(take)
     if not take.exists():
         raise FacecastError("no such take", file=str(take))
     if take.suffix.lower() in (".fctake", ".journal"):
         yield str(take.resolve())
         return
-    from facecast.anim.ops import baked_take
+    from facecast.pipeline import baked_take
 
     with tempfile.TemporaryDirectory() as tmp:
         yield str(baked_take(take).save(Path(tmp) / f"{take.stem}.fctake"))

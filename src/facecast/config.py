@@ -9,12 +9,13 @@ variable                    meaning
 ``FACECAST_BLENDER_PYTHON`` a Python with Blender's ``bpy`` wheel and ``facecast_blender``
 ``FACECAST_MEDIAPIPE_MODEL`` another ``face_landmarker.task`` (``--model``)
 ``FACECAST_DEBUG``          set: a failure prints its traceback, not only its one line
+``FACECAST_LOG``            the log level on stderr: debug, info, warning (default), error
 =========================== =================================================================
 
-Folders follow the XDG base directories (``$XDG_CONFIG_HOME``, ``$XDG_DATA_HOME``,
-``$XDG_CACHE_HOME``, defaulting to ``~/.config``, ``~/.local/share``, ``~/.cache``), each with a
-``facecast`` folder. The configuration file is ``config.toml`` in the config folder; today it
-holds ``[gesticon] db``.
+Folders come from platformdirs: on Linux the XDG base directories (``$XDG_CONFIG_HOME``,
+``$XDG_DATA_HOME``, ``$XDG_CACHE_HOME``, defaulting to ``~/.config``, ``~/.local/share``,
+``~/.cache``), each with a ``facecast`` folder; macOS and Windows get their own conventions.
+The configuration file is ``config.toml`` in the config folder; today it holds ``[gesticon] db``.
 """
 
 from __future__ import annotations
@@ -22,6 +23,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 from typing import Any
+
+import platformdirs
 
 from facecast.errors import DataFileError
 
@@ -42,6 +45,7 @@ ENV = {
     "FACECAST_BLENDER_PYTHON": "a Python with Blender's bpy wheel and facecast_blender",
     "FACECAST_MEDIAPIPE_MODEL": "another face_landmarker.task",
     "FACECAST_DEBUG": "set: failures print their traceback",
+    "FACECAST_LOG": "the log level on stderr: debug, info, warning (default), error",
 }
 
 
@@ -57,23 +61,22 @@ def debug() -> bool:
     return env("FACECAST_DEBUG") is not None
 
 
-def _base(var: str, default: str) -> Path:
-    return Path(os.environ.get(var) or str(Path.home() / default)) / "facecast"
-
-
 def config_path() -> Path:
-    """``$XDG_CONFIG_HOME/facecast/config.toml``."""
-    return _base("XDG_CONFIG_HOME", ".config") / "config.toml"
+    """``config.toml`` in the user's configuration folder (Linux: ``$XDG_CONFIG_HOME/facecast``,
+    default ``~/.config/facecast``; macOS and Windows: their own, through platformdirs)."""
+    return platformdirs.user_config_path("facecast", appauthor=False) / "config.toml"
 
 
 def data_dir() -> Path:
-    """``$XDG_DATA_HOME/facecast`` (the default clip library lives here)."""
-    return _base("XDG_DATA_HOME", ".local/share")
+    """The user's data folder (Linux: ``$XDG_DATA_HOME/facecast``, default
+    ``~/.local/share/facecast``): the default clip library lives here."""
+    return platformdirs.user_data_path("facecast", appauthor=False)
 
 
 def cache_dir() -> Path:
-    """``$XDG_CACHE_HOME/facecast`` (the converted character data)."""
-    return _base("XDG_CACHE_HOME", ".cache")
+    """The user's cache folder (Linux: ``$XDG_CACHE_HOME/facecast``, default
+    ``~/.cache/facecast``): the converted character data."""
+    return platformdirs.user_cache_path("facecast", appauthor=False)
 
 
 def settings() -> dict[str, Any]:

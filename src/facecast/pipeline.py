@@ -1,4 +1,6 @@
-"""File-level operations shared by the CLI and scripts: read frames, retarget, write."""
+"""File-level operations shared by the CLI, the extension and scripts: read a frame file,
+retarget it, bake, simplify and re-track a take file, each written atomically and undoable where
+it replaces a take."""
 
 from __future__ import annotations
 
@@ -6,14 +8,27 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
+from facecast.anim.bake import OneEuro
+from facecast.anim.edit import History
+from facecast.anim.ops import baked, simplified
 from facecast.errors import FacecastError
-from facecast.export.rigcsv import write_rig_csv
+from facecast.formats import import_take, read_frames, take_output
+from facecast.formats.rigcsv import write_rig_csv
 from facecast.retarget.engine import Retargeter, RigFrames
 from facecast.retarget.mapping import DEFAULT_MAPPING, Mapping
 from facecast.rig import ControlRig
-from facecast.sources import read_frames
+from facecast.takes import Take
 
-__all__ = ["RetargetResult", "pose_file", "retarget_file"]
+__all__ = [
+    "RetargetResult",
+    "SimplifyReport",
+    "bake_take",
+    "baked_take",
+    "pose_file",
+    "retarget_file",
+    "retrack",
+    "simplify_take",
+]
 
 
 @dataclass(frozen=True)
@@ -65,3 +80,66 @@ def pose_file(path: str | os.PathLike):
     from facecast.retarget.error import poses_from_frames
 
     return poses_from_frames(read_frames(path))
+
+
+def bake_take(
+    path: str | os.PathLike,
+    fps: float = 30.0,
+    mapping: str = DEFAULT_MAPPING,
+    rig: str | None = None,
+    filter: OneEuro | None = None,
+    output: str | os.PathLike | None = None,
+) -> Take:
+    """Bake a take's raw frames onto the rig; writes the take (in place unless ``output``),
+    keeping the layers of an earlier bake (:func:`facecast.anim.ops.baked`). ``path`` may be any
+    frame file (:func:`~facecast.formats.import_take`); such a file is never written over: its
+    take goes beside it (:func:`~facecast.formats.take_output`)."""
+    out = baked(import_take(path), fps, mapping, rig, filter)
+    History(output or take_output(path)).apply(out)  # undoable when it replaces a take
+    return out
+
+
+def baked_take(path: str | os.PathLike, fps: float = 30.0) -> Take:
+    """The take a command that needs rig curves works on: a take as it is, any other frame file
+    (a phone's take CSV, an ``.fsb``, ...) imported and baked in memory with the default mapping
+    at ``fps`` (nothing is written)."""
+    take = import_take(path)
+    if take.curves is not None or Path(path).suffix.lower() in (".fctake", ".journal"):
+        return take
+    return baked(take, fps, made_by="bake (in memory)")
+
+
+@dataclass(frozen=True)
+class SimplifyReport:
+    take: Take
+    keys_before: int
+    keys_after: int
+    max_error: float
+    path: Path
+
+
+def simplify_take(
+    path: str | os.PathLike,
+    max_error: float,
+    align: bool = False,
+    output: str | os.PathLike | None = None,
+) -> SimplifyReport:
+    """Simplify a baked take's curves within ``max_error`` rig units (measured at every frame);
+    writes the take (undoable), in place unless ``output`` (never over a frame file)."""
+    take = baked_take(path)
+    try:
+        res = simplified(take, max_error, align)
+    except FacecastError as e:
+        raise type(e)(e.message, file=os.fspath(path)) from None
+    target = History(output or take_output(path)).apply(res.take)
+    return SimplifyReport(res.take, res.keys_before, res.keys_after, res.max_error, target)
+
+
+def retrack(video: str | os.PathLike, reference: str | os.PathLike | Take, **options):
+    """Re-track a rendered ``video`` against the take (or any frame file) that drove it: the
+    judge (:func:`facecast.evaluation.retrack.retrack_take`, which takes the same options)."""
+    from facecast.evaluation.retrack import retrack_take
+
+    take = reference if isinstance(reference, Take) else import_take(reference)
+    name = "(a take in memory)" if isinstance(reference, Take) else os.fspath(reference)
+    return retrack_take(video, take, reference_name=name, **options)

@@ -100,7 +100,7 @@ def test_aligned_groups_share_keys():
 
 
 def test_simplify_the_real_take_within_the_bound(testdata):
-    from facecast.sources import read_frames
+    from facecast.formats import read_frames
 
     baked = bake(Take.from_frames(read_frames(testdata / "llf_take_alex_rom_3_excerpt60.csv")))
     names = list(baked.channels)

@@ -14,9 +14,10 @@ import pytest
 from facecast.anim import edit
 from facecast.anim.bake import bake
 from facecast.anim.edit import History
-from facecast.anim.ops import bake_take, sampled_table
+from facecast.anim.ops import sampled_table
 from facecast.demo.performance import six_emotions
 from facecast.errors import TakeError
+from facecast.pipeline import bake_take
 from facecast.takes import Take, load_take
 
 

@@ -12,8 +12,7 @@ from facecast.anim.bake import bake
 from facecast.anim.store import curves_from_baked, set_from_curves
 from facecast.channels import conversion_matrix
 from facecast.demo.performance import six_emotions
-from facecast.export import export_take
-from facecast.sources import read_frames
+from facecast.formats import export_take, read_frames
 from facecast.takes import Take
 from tests.conftest import ROOT
 
@@ -49,7 +48,7 @@ def test_glb_passes_the_khronos_validator(tmp_path, take):
     from facecast.channels import get_schema
     from facecast.character import FaceModel
     from facecast.character.assets import AssetsMissing
-    from facecast.export.gltf import write_glb
+    from facecast.formats.gltf import write_glb
 
     try:
         model = FaceModel.load()

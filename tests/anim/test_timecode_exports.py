@@ -7,9 +7,8 @@ import json
 
 import pytest
 
-from facecast.anim.ops import bake_take
-from facecast.export import export_take
-from facecast.sources.files import import_take
+from facecast.formats import export_take, import_take
+from facecast.pipeline import bake_take
 from tests.conftest import ROOT
 
 CSV = ROOT / "tests" / "data" / "llf_take_alex_rom_3_excerpt60.csv"

@@ -23,7 +23,7 @@ from facecast_blender import bridge, runtime
 
 from facecast.anim.edit import combined_curves
 from facecast.demo.performance import six_emotions
-from facecast.sources.send import send_frames
+from facecast.sources.transport import send_frames
 from facecast.takes import load_take
 
 data = json.load(sys.stdin)

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from facecast.anim.edit import combined_curves
-from facecast.anim.ops import bake_take, simplify_take
 from facecast.demo.performance import six_emotions
 from facecast.demo.run import stream_and_record
+from facecast.pipeline import bake_take, simplify_take
 from facecast.takes import load_take
 
 

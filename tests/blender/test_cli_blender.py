@@ -6,8 +6,8 @@ import subprocess
 import numpy as np
 import pytest
 
-from facecast.anim.ops import bake_take
 from facecast.demo.performance import six_emotions
+from facecast.pipeline import bake_take
 from facecast.takes import Take
 from tests.blender.conftest import require_assets, run_code
 

@@ -44,8 +44,8 @@ def test_one_default_mapping_in_the_core_the_cli_and_the_extension(blender):
     start from the same mapping."""
     import inspect
 
-    from facecast.anim.ops import bake_take
     from facecast.cli import authoring, mapping, retarget
+    from facecast.pipeline import bake_take
     from facecast.retarget import DEFAULT_MAPPING, Retargeter
     from tests.blender.conftest import run_code
 

@@ -24,8 +24,8 @@ def test_user_errors_are_reported_and_bugs_surface(blender, tmp_path):
 
 def test_a_bug_in_a_headless_job_shows_its_traceback(blender, tmp_path, monkeypatch, capfd):
     require_assets()
-    from facecast.anim.ops import bake_take
     from facecast.demo.performance import six_emotions
+    from facecast.pipeline import bake_take
     from facecast.takes import Take
 
     batch, _ = six_emotions()

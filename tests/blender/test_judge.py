@@ -10,9 +10,9 @@ import sys
 import numpy as np
 import pytest
 
-from facecast.anim.ops import bake_take
 from facecast.channels import get_schema
 from facecast.demo.performance import six_emotions
+from facecast.pipeline import bake_take
 from facecast.retarget.mapping import DEFAULT_MAPPING
 from facecast.takes import Take
 from tests.blender.conftest import VERSIONS, require_assets, run_code

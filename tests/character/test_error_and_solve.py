@@ -59,7 +59,7 @@ def test_solve_single_shapes_and_presets(model):
         rows.setdefault(e.source, {})[e.control] = e.offset
     assert rows["jawOpen"]["PJaw"][2] == pytest.approx(0.25, abs=1e-3)
     assert rows["eyeBlinkLeft"]["PUpLid_L"][2] == pytest.approx(0.25, abs=1e-3)  # same side
-    assert "jawLeft" not in rows and auto.steps["bone_linear"][0]["terms"] == {
+    assert "jawLeft" not in rows and auto.steps.bone_linear[0].terms == {
         "jawLeft": 5.0,
         "jawRight": -5.0,
     }
@@ -82,7 +82,7 @@ def test_solve_single_shapes_and_presets(model):
     with pytest.raises(MappingError, match="not ARKit shapes: nope"):
         solve_geometric(model, only=["jawOpen", "nope"])
     logged = solve_geometric(model, log_compression=True, only=two)
-    assert logged.steps["log_compression"]["enabled"]
+    assert logged.steps.log_compression.enabled
     r = Retargeter(logged)
     one = FrameBatch(time=[0.0], weights=np.eye(52)[[24]], schema="arkit52")  # jawOpen
     assert r.process(one).column("PJaw.z")[0] == pytest.approx(0.25, abs=1e-3)

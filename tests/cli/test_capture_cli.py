@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from facecast.channels import get_schema
-from facecast.export.framecsv import write_frames_csv
+from facecast.formats.framecsv import write_frames_csv
 from facecast.frames import FrameBatch
 from facecast.sources import faceshift as fs
 

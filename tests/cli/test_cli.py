@@ -179,13 +179,13 @@ def test_mapping_show_bad_file(tmp_path):
     p.write_text('{"format": "facecast.mapping", "version": 1}')
     r = run("mapping", "show", p)
     assert (
-        r.returncode == 1
-        and r.stderr.strip() == f"facecast: error: {p}, column 'id': must be a non-empty string"
+        r.returncode == 1 and r.stderr.strip() == f"facecast: error: {p}, column 'id': is required"
     )
 
 
 def test_demo_writes_outputs_and_prints_the_emotions(tmp_path):
-    r = run("demo", "--out", tmp_path / "demo")
+    # the judge's half (a second render, two re-trackings) is tests/blender/test_judge.py's
+    r = run("demo", "--no-judge", "--out", tmp_path / "demo")
     assert r.returncode == 0, r.stderr
     for emotion in ("happiness", "anger", "disgust", "surprise", "fear", "sadness"):
         assert emotion in r.stdout
@@ -198,4 +198,5 @@ def test_demo_writes_outputs_and_prints_the_emotions(tmp_path):
     if (ROOT / ".venv-blender" / "bin" / "python").exists():  # make sets it up: the Blender step
         assert (tmp_path / "demo" / "take.blend").stat().st_size > 100_000
         assert (tmp_path / "demo" / "take.mp4").read_bytes()[4:8] == b"ftyp"
-        assert "Blender" in r.stdout
+        assert "Blender" in r.stdout and "no re-tracking" in r.stdout
+        assert not (tmp_path / "demo" / "take_direct.mp4").exists()

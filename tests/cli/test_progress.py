@@ -63,9 +63,11 @@ def _run_on_pty(args: list[str], cwd) -> str:
 
 
 def test_mapping_solve_shows_progress_on_a_terminal_only(tmp_path):
-    cmd = [sys.executable, "-m", "facecast", "mapping", "solve", "-o"]
+    # three shapes keep it quick; the bar counts them (the full solve has 50)
+    only = ["--only", "jawOpen", "--only", "eyeBlinkLeft", "--only", "mouthSmileLeft"]
+    cmd = [sys.executable, "-m", "facecast", "mapping", "solve", *only, "-o"]
     on_tty = _run_on_pty([*cmd, str(tmp_path / "a.json")], tmp_path)
-    assert "solving" in on_tty and "/50" in on_tty and "left" in on_tty
+    assert "solving" in on_tty and "/3" in on_tty and "left" in on_tty
     assert "entries ->" in on_tty  # the summary still follows
     piped = subprocess.run([*cmd, str(tmp_path / "b.json")], capture_output=True, text=True)
     assert piped.returncode == 0 and "solving" not in piped.stderr + piped.stdout

@@ -19,11 +19,17 @@ def test_only_the_config_module_reads_facecast_and_xdg_variables():
         if p.name != "config.py" and pattern.search(p.read_text(encoding="utf-8"))
     ]
     assert found == []
-    # and the module names every variable the docs list
-    assert set(config.ENV) == {
-        "FACECAST_ASSETS", "FACECAST_GESTICON", "FACECAST_BLENDER_PYTHON",
-        "FACECAST_MEDIAPIPE_MODEL", "FACECAST_DEBUG",
-    }  # fmt: skip
+    # and the module names every variable the docs' configuration table lists, no more
+    text = (ROOT / "docs" / "README.md").read_text(encoding="utf-8")
+    documented = set(re.findall(r"^\| `(FACECAST_\w+)` \|", text, re.M))
+    assert set(config.ENV) == documented and "FACECAST_LOG" in documented
+    # every variable the package mentions is one of them
+    mentioned = {
+        m
+        for p in (ROOT / "src" / "facecast").rglob("*.py")
+        for m in re.findall(r'"(FACECAST_[A-Z_]+)"', p.read_text(encoding="utf-8"))
+    }
+    assert mentioned <= set(config.ENV)
 
 
 def test_folders_follow_xdg_and_the_file_is_checked(tmp_path, monkeypatch):

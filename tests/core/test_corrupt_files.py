@@ -38,9 +38,9 @@ def run(argv: list[str]) -> tuple[int, str]:
 
 @pytest.fixture(scope="module")
 def seeds(tmp_path_factory) -> dict[str, Path]:
-    from facecast.anim.ops import bake_take
     from facecast.frames import FrameBatch
     from facecast.gesticon import Gesticon
+    from facecast.pipeline import bake_take
     from facecast.sources import faceshift as fs
     from facecast.takes import Take, load_take
 

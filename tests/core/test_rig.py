@@ -69,6 +69,14 @@ BASE = {
         ),
         ({"drivers": [{"channel": "B.z", "shape": "s", "k": 4}]}, "drivers[0].channel"),
         ({"drivers": [{"channel": "A.z", "shape": "s", "k": "4"}]}, "drivers[0].k"),
+        ({"controls": 5}, "controls"),  # was a TypeError (exit 2)
+        ({"controls": [{"name": "", "axes": {"z": [0, 1]}}]}, "controls[0].name"),
+        ({"properties": [{"name": "p", "min": -2, "max": -1}]}, "properties[0].default"),
+        ({"bones": [{"name": "b", "channels": {"rz": {"min": True}}}]}, "bones[0].channels.rz.min"),
+        (
+            {"drivers": [{"channel": "A.z", "shape": "s", "k": 1, "range": [2, 1]}]},
+            "drivers[0].range",
+        ),
     ],
 )
 def test_bad_rig_files_name_the_field(tmp_path, change, field):

@@ -87,7 +87,7 @@ def test_gaze_weights_follow_apples_on_a_real_take(testdata):
     """On a real Live Link Face take, which carries both, the eyeLook weights facecast derives
     from the eye angles follow the ones Apple computed: same sides, same directions."""
     from facecast.evaluation.retrack import gaze_weights
-    from facecast.sources.files import read_frames
+    from facecast.formats import read_frames
 
     take = read_frames(testdata / "llf_take_alex_rom_3_excerpt60.csv")
     got = gaze_weights(take.eyes)

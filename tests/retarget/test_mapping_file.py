@@ -67,7 +67,8 @@ def test_bad_mapping_files_name_the_field(tmp_path, edit, field):
     path = _bad(tmp_path, edit)
     with pytest.raises(MappingError) as e:
         load_mapping(path)
-    assert str(path) in str(e.value) and repr(field) in str(e.value)
+    # the field, or a value inside it (entries[1].offset[1])
+    assert str(path) in str(e.value) and f"'{field}" in str(e.value)
 
 
 def test_mapping_naming_an_unknown_control_fails_at_compile(tmp_path):

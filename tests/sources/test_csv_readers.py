@@ -4,10 +4,11 @@ import numpy as np
 import pytest
 
 from facecast.errors import InputFileError
-from facecast.export.framecsv import write_frames_csv
+from facecast.formats import read_frames
+from facecast.formats.framecsv import write_frames_csv
+from facecast.formats.llfcsv import is_take_header, timecode_seconds
 from facecast.frames import FrameBatch
-from facecast.sources import read_frames
-from facecast.sources.livelinkface import is_take_header, pose_from_angles, timecode_seconds
+from facecast.sources.livelinkface import pose_from_angles
 
 LLF_EXCERPT = "llf_take_alex_rom_3_excerpt60.csv"
 

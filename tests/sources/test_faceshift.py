@@ -5,8 +5,8 @@ import pytest
 
 from facecast.channels import get_schema
 from facecast.errors import DecodeError, InputFileError
+from facecast.formats import read_frames
 from facecast.sources import faceshift as fs
-from facecast.sources.files import read_frames
 
 NAMES = bytes.fromhex(
     "61 83 01 00 1a 00 00 00 02 00 0a 00 45 79 65 42 6c 69 6e 6b 5f 4c 0a 00 45 79 65 42 6c 69"

@@ -8,14 +8,13 @@ import numpy as np
 import pytest
 
 from facecast.errors import DecodeError
+from facecast.formats.gesichter import read_gesichter, write_gesichter
 from facecast.sources.livelinkface import (
     LiveLinkFaceDecoder,
     angles_from_pose,
     decode_packet,
     encode_packet,
     pose_from_angles,
-    read_gesichter,
-    write_gesichter,
 )
 from facecast.sources.transport import Receiver
 

@@ -8,8 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from facecast.formats.gesichter import read_gesichter
 from facecast.sources import faceshift as fs
-from facecast.sources.livelinkface import decode_packet, read_gesichter
+from facecast.sources.livelinkface import decode_packet
 from facecast.takes import JournalWriter, load_take
 from facecast.takes.journal import frame_dtype
 

@@ -368,8 +368,8 @@ def test_listen_shows_markup_in_a_packet_as_text(tmp_path):
 
 
 def test_a_clip_named_like_markup_lists_as_itself(tmp_path):
-    from facecast.anim.ops import bake_take
     from facecast.gesticon import Gesticon
+    from facecast.pipeline import bake_take
     from facecast.sources.frame import frames_to_batch
     from facecast.takes import Take
 

@@ -12,8 +12,7 @@ from facecast.frames import FrameBatch
 from facecast.sources import faceshift as fs
 from facecast.sources.livelinkface import encode_packet
 from facecast.sources.record import record
-from facecast.sources.send import send_frames
-from facecast.sources.transport import Receiver
+from facecast.sources.transport import Receiver, send_frames
 from facecast.takes import Take
 
 

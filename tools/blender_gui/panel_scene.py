@@ -33,7 +33,7 @@ def setup():
     from facecast_blender import runtime
 
     from facecast.demo.performance import six_emotions
-    from facecast.sources.send import send_frames
+    from facecast.sources.transport import send_frames
 
     port = runtime.session().receiver.port
     batch, _ = six_emotions()

@@ -1,10 +1,9 @@
-"""Take-level authoring operations shared by the CLI and scripts: bake, simplify, sample."""
+"""Take-level authoring operations on a Take in memory: bake, simplify, sample (the file-level
+operations over them are :mod:`facecast.pipeline`)."""
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -17,58 +16,31 @@ from facecast.retarget.mapping import DEFAULT_MAPPING
 from facecast.rig import load_rig
 from facecast.takes import Take
 
-__all__ = [
-    "SimplifyReport",
-    "bake_take",
-    "baked_take",
-    "kept_layers",
-    "sampled_table",
-    "simplify_take",
-]
+__all__ = ["Simplified", "baked", "kept_layers", "sampled_table", "simplified"]
 
 
-def bake_take(
-    path: str | os.PathLike,
+def baked(
+    take: Take,
     fps: float = 30.0,
     mapping: str = DEFAULT_MAPPING,
     rig: str | None = None,
     filter: OneEuro | None = None,
-    output: str | os.PathLike | None = None,
+    made_by: str = "bake",
 ) -> Take:
-    """Bake a take's raw frames onto the rig; writes the take (in place unless ``output``). ``path``
-    may be any frame file (:func:`~facecast.sources.files.import_take`); such a file is never
-    written over: its take goes beside it (:func:`~facecast.sources.files.take_output`)."""
-    from facecast.anim.edit import History
-    from facecast.sources.files import import_take, take_output
-
-    take = import_take(path)
-    baked = bake(take, mapping, rig, fps, filter=filter)
+    """``take`` with its raw frames baked onto the rig as curves at ``fps``; the offset layers of
+    an earlier bake are re-applied over the new capture (:func:`kept_layers`). Nothing is
+    written: :func:`facecast.pipeline.bake_take` is the file-level operation."""
+    result = bake(take, mapping, rig, fps, filter=filter)
     meta = {
-        "rig": baked.rig.id,
-        "mapping": baked.mapping,
-        "made_by": "bake",
+        "rig": result.rig.id,
+        "mapping": result.mapping,
+        "made_by": made_by,
         "filter": None if filter is None else filter.__dict__,
     }
-    kept = kept_layers(take, fps, baked.rig.channels)
+    kept = kept_layers(take, fps, result.rig.channels)
     if kept:
         meta["layers"] = kept
-    out = take.with_curves(set_from_curves(curves_from_baked(baked), fps, meta))
-    History(output or take_output(path)).apply(out)  # undoable when it replaces a take
-    return out
-
-
-def baked_take(path: str | os.PathLike, fps: float = 30.0) -> Take:
-    """The take a command that needs rig curves works on: a take as it is, any other frame file
-    (a phone's take CSV, an ``.fsb``, ...) imported and baked in memory with the default mapping
-    at ``fps`` (nothing is written)."""
-    from facecast.sources.files import import_take
-
-    take = import_take(path)
-    if take.curves is not None or Path(path).suffix.lower() in (".fctake", ".journal"):
-        return take
-    baked = bake(take, DEFAULT_MAPPING, None, fps)
-    meta = {"rig": baked.rig.id, "mapping": baked.mapping, "made_by": "bake (in memory)"}
-    return take.with_curves(set_from_curves(curves_from_baked(baked), fps, meta))
+    return take.with_curves(set_from_curves(curves_from_baked(result), fps, meta))
 
 
 def kept_layers(take: Take, fps: float, channels: tuple[str, ...]) -> list[dict]:
@@ -87,28 +59,21 @@ def kept_layers(take: Take, fps: float, channels: tuple[str, ...]) -> list[dict]
 
 
 @dataclass(frozen=True)
-class SimplifyReport:
+class Simplified:
+    """What :func:`simplified` made: the take and the key counts before and after."""
+
     take: Take
     keys_before: int
     keys_after: int
     max_error: float
-    path: Path
 
 
-def simplify_take(
-    path: str | os.PathLike,
-    max_error: float,
-    align: bool = False,
-    output: str | os.PathLike | None = None,
-) -> SimplifyReport:
-    """Simplify a baked take's curves within ``max_error`` rig units (measured at every frame)."""
-    from facecast.sources.files import take_output
-
+def simplified(take: Take, max_error: float, align: bool = False) -> Simplified:
+    """``take`` with its curves simplified within ``max_error`` rig units (measured at every
+    frame); ``align`` keeps the keys of one control's axes on the same frames."""
     positive(max_error, "--max-error", TakeError)
-    take = baked_take(path)
     if take.curves is None:
-        raise TakeError("the take has no curves yet: run facecast bake first", file=os.fspath(path))
-    output = output or take_output(path)  # never over a frame file or a journal
+        raise TakeError("the take has no curves yet: run facecast bake first")
     cs = take.curves
     curves = curves_from_set(cs)
     first = min(float(c.x[0]) for c in curves.values() if len(c))
@@ -123,10 +88,7 @@ def simplify_take(
     res = simplify_samples(frames, values, list(cs.channels), max_error, groups)
     meta = {**cs.meta, "made_by": "simplify", "max_error": max_error, "aligned": align}
     out = take.with_curves(set_from_curves(res.curves, cs.fps, meta))
-    from facecast.anim.edit import History
-
-    target = History(output).apply(out)  # undoable
-    return SimplifyReport(out, cs.keys, res.keys_after, res.worst(), target)
+    return Simplified(out, cs.keys, res.keys_after, res.worst())
 
 
 def sampled_table(take: Take, fps: float | None = None) -> tuple[list[str], np.ndarray]:

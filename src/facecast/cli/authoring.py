@@ -31,8 +31,8 @@ def bake(
 ) -> None:
     """Bake the take's raw stream onto the rig: one key per frame per rig channel."""
     from facecast.anim.bake import OneEuro
-    from facecast.anim.ops import bake_take
-    from facecast.sources.files import take_output
+    from facecast.formats import take_output
+    from facecast.pipeline import bake_take
 
     if filter not in (None, "one-euro"):
         raise FacecastError(f"unknown filter {filter!r} (filters: one-euro)")
@@ -59,7 +59,7 @@ def simplify(
     as_json: bool = json_option(),
 ) -> None:
     """Reduce keys with a guaranteed maximum error (measured at every frame)."""
-    from facecast.anim.ops import simplify_take
+    from facecast.pipeline import simplify_take
 
     r = simplify_take(take, max_error, align, output)
     result = {"take": str(r.path), "keys_before": r.keys_before, "keys_after": r.keys_after,

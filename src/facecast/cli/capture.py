@@ -16,8 +16,8 @@ from rich.table import Table
 
 from facecast.cli import emit, json_option, plain
 from facecast.errors import FacecastError
+from facecast.sources.encode import PROTOCOLS
 from facecast.sources.registry import SOURCES, VIDEO_SOURCES
-from facecast.sources.send import PROTOCOLS
 from facecast.sources.transport import Receiver
 
 SOURCE_HELP = "Source: " + ", ".join([*SOURCES, *VIDEO_SOURCES])
@@ -239,8 +239,8 @@ def send(
     as_json: bool = JSON,
 ) -> None:
     """Stream frames to a receiver in a tracker protocol (the demo's tracker, a test peer)."""
-    from facecast.sources import read_frames
-    from facecast.sources.send import send_frames
+    from facecast.formats import read_frames
+    from facecast.sources.transport import send_frames
 
     batch = read_frames(input)
     result = send_frames(batch, protocol, port, host, rate, mode, speed=speed)
@@ -252,7 +252,9 @@ def export(
     take: Path = typer.Argument(
         ..., help="Take (.fctake, a recording's .journal, or any frame file: take import)."
     ),
-    output: Path = typer.Option(..., "-o", "--output", help="CSV to write."),
+    output: Path = typer.Option(
+        ..., "-o", "--output", help="File to write; its ending picks the format (take formats)."
+    ),
     raw: bool = typer.Option(False, "--raw", help="The raw stream."),
     sampled: bool = typer.Option(False, "--sampled", help="The rig curves at every frame."),
     fps: float = typer.Option(
@@ -260,12 +262,13 @@ def export(
     ),
     as_json: bool = JSON,
 ) -> None:
-    """Export a take: OUT.glb, OUT.bvh, OUT.json, OUT.csv (Live Link Face take CSV), or a CSV of
-    the raw stream (--raw) or of the rig curves at every frame (--sampled)."""
-    from facecast.anim.ops import baked_take, sampled_table
-    from facecast.export import export_take
-    from facecast.export.rawcsv import write_raw_csv
-    from facecast.sources.files import import_take
+    """Export a take in the format OUT's ending names (facecast take formats lists them: glTF,
+    FBX, USD, BVH, JSON, the Live Link Face CSV, .fsb), or a CSV of the raw stream (--raw) or of
+    the rig curves at every frame (--sampled)."""
+    from facecast.anim.ops import sampled_table
+    from facecast.formats import export_take, import_take
+    from facecast.formats.rawcsv import write_raw_csv
+    from facecast.pipeline import baked_take
 
     if raw and sampled:
         raise FacecastError("choose --raw (the raw stream) or --sampled (the rig curves), not both")
@@ -280,7 +283,7 @@ def export(
         path = write_raw_csv(t, output)
         msg = f"{len(t)} frames ({t.frames.schema.id}) -> {path}"
     else:
-        from facecast.export.tablecsv import write_csv_table
+        from facecast.csvtable import write_csv_table
 
         cols, table = sampled_table(t, fps)
         path = write_csv_table(output, cols, table, ["%d", "%.6f"] + ["%.9g"] * (len(cols) - 2))

@@ -10,7 +10,6 @@ from rich.markup import escape
 from rich.table import Table
 
 from facecast.cli import progress_bar, quiet_option
-from facecast.demo.run import run_demo
 from facecast.retarget.mapping import DEFAULT_MAPPING
 
 
@@ -30,6 +29,9 @@ STEPS = 7
 
 def demo(
     out: Path = typer.Option(Path("out/demo"), "--out", help="Folder for the demo's outputs."),
+    judge: bool = typer.Option(
+        True, "--judge/--no-judge", help="Render directly too and re-track both renders."
+    ),
     quiet: bool = quiet_option(),
 ) -> None:
     """Run the pipeline on built-in material: a six-emotion performance (EMFACS prototypes as
@@ -39,10 +41,12 @@ def demo(
     con = Console()
     with progress_bar("demo", "steps", quiet, console=con) as step:
         step(0, STEPS)
-        _run(con, out, step)
+        _run(con, out, step, judge)
 
 
-def _run(con: Console, out: Path, step) -> None:
+def _run(con: Console, out: Path, step, judge: bool = True) -> None:
+    from facecast.demo.run import run_demo
+
     report = run_demo(out)
     step(1)
     table = Table(
@@ -92,11 +96,11 @@ def _run(con: Console, out: Path, step) -> None:
         con.print(f"  J({pair}) mean {mean:.3f}  [{low:.3f}, {high:.3f}]")
     con.print(f"survey for LimeSurvey: {_q(study.survey)}")
     con.print(f"report:                {_q(study.report)}")
-    _blender(con, Path(a["simplified"]), out, step)
+    _blender(con, Path(a["simplified"]), out, step, judge)
     step(STEPS)
 
 
-def _blender(con: Console, take: Path, out: Path, step) -> None:
+def _blender(con: Console, take: Path, out: Path, step, judge: bool = True) -> None:
     """The take in Blender: a .blend and a rendered video, through the bpy wheel."""
     from facecast.app import render_take
     from facecast.errors import FacecastError
@@ -112,6 +116,9 @@ def _blender(con: Console, take: Path, out: Path, step) -> None:
         f"{r['render_s']:.0f} s -> {_q(r['video'])}"
     )
     step(4)
+    if not judge:
+        con.print("(--no-judge: no direct render, no re-tracking)")
+        return
     direct = render_take(take, out / "take_direct.mp4", size=(320, 240), direct=True)
     con.print(
         f"rendered --direct (the tracker's weights on the shapes, no mapping or rig) in "
@@ -125,7 +132,7 @@ def _judge(con: Console, take: Path, rig_video: Path, direct_video: Path, step) 
     """Re-track both renders with MediaPipe and say what the rig and the mapping cost."""
     from facecast.cli.evaluation import print_retrack
     from facecast.errors import FacecastError
-    from facecast.evaluation.retrack import retrack
+    from facecast.pipeline import retrack
 
     try:
         rig = retrack(rig_video, take)

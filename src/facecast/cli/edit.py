@@ -26,8 +26,8 @@ def _apply(take: Path, op, output: Path | None, message: str, as_json: bool = Fa
     take CSV, a journal, ...) is baked in memory and its edited take written beside it
     (``FILE.fctake``), never over it."""
     from facecast.anim.edit import History
-    from facecast.anim.ops import baked_take
-    from facecast.sources.files import take_output
+    from facecast.formats import take_output
+    from facecast.pipeline import baked_take
 
     t = baked_take(take)
     target = output or take_output(take)  # the take itself, or FILE.fctake beside a frame file
@@ -165,7 +165,7 @@ def punch(
 ) -> None:
     """Replace a frame range of the capture by another take, per region, with blended ends."""
     from facecast.anim.edit import punch_in
-    from facecast.anim.ops import baked_take
+    from facecast.pipeline import baked_take
 
     new = baked_take(source)  # a baked take, or a phone's take file baked on the fly
     _apply(

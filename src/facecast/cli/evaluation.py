@@ -239,7 +239,7 @@ def retrack_cmd(
     """Judge a rendered take: track every frame with MediaPipe and compare with the take that
     drove it (faces detected, per-channel r and error, emotions recognised, a virtual
     respondent's Jaccard — a tracker's reading, not people's)."""
-    from facecast.evaluation.retrack import retrack
+    from facecast.pipeline import retrack
 
     with progress_bar("re-tracking", "frames", quiet or as_json) as update:
         report = retrack(video, reference, model=model, labels=labels, start=start,

@@ -62,7 +62,7 @@ def add(
     as_json: bool = json_option("the stored clip's record"),
 ) -> None:
     """Store a baked take as a classified clip."""
-    from facecast.anim.ops import baked_take
+    from facecast.pipeline import baked_take
 
     t = baked_take(take)  # a take, or any frame file baked in memory with the default mapping
     lib = _lib(db, create=True)
@@ -127,8 +127,8 @@ def insert_(
     """Insert a clip into a take at a frame, blending its boundaries."""
     from facecast.anim.edit import History
     from facecast.anim.insert import insert_curves
-    from facecast.anim.ops import baked_take
-    from facecast.sources.files import take_output
+    from facecast.formats import take_output
+    from facecast.pipeline import baked_take
 
     target = baked_take(take)  # a take, or any frame file (its take is written beside it)
     out = insert_curves(target, _lib(db).take(clip), frame, blend)

@@ -62,6 +62,9 @@ take.register(app)
 
 def main(argv: list[str] | None = None) -> None:
     """Run the CLI; bad input ends with one line on stderr and exit code 1, never a traceback."""
+    from facecast.log import configure
+
+    configure(config.env("FACECAST_LOG"))
     try:
         app(args=argv, prog_name="facecast")
     except FacecastError as e:

@@ -116,6 +116,9 @@ def solve(
     rig: str = typer.Option("mhx-panel", "--rig", help="Rig id or file."),
     log_compression: bool = typer.Option(False, help="Rows for the paper's log compression."),
     ridge: float = typer.Option(1e-3, help="Tikhonov weight keeping rows small."),
+    only: list[str] = typer.Option(
+        None, "--only", help="Solve only this ARKit shape's row (repeatable); others get none."
+    ),
     quiet: bool = quiet_option(),
     as_json: bool = json_option(),
 ) -> None:
@@ -130,6 +133,7 @@ def solve(
             log_compression=log_compression,
             ridge=ridge,
             progress=update,
+            only=only or None,
         )
     m.save(output)
     o = mapping_error(m).overall

@@ -31,7 +31,7 @@ def import_(
 ) -> None:
     """Make a take of a file recorded elsewhere; a Live Link Face take keeps its start timecode,
     which its Live Link Face CSV export continues."""
-    from facecast.sources.files import import_take
+    from facecast.formats import import_take
 
     if output.suffix.lower() != ".fctake":
         raise FacecastError("the take must end in .fctake", file=str(output))
@@ -49,3 +49,27 @@ def import_(
         + (f", from timecode {code}" if code else "")
         + f") -> {output}",
     )
+
+
+@take_app.command("formats")
+def formats(as_json: bool = json_option()) -> None:
+    """Every file format facecast reads or writes: what reads it (by its ending, or a CSV by its
+    header row) and what writes it (export: facecast export TAKE -o FILE.ENDING)."""
+    from facecast.cli import plain
+    from facecast.formats import FORMATS
+
+    if as_json:
+        rows = [{"name": f.name, "endings": list(f.suffixes), "description": f.description,
+                 "read": f.read is not None or f.read_table is not None,
+                 "export": f.write is not None, "written_by": f.writes}
+                for f in FORMATS.values()]  # fmt: skip
+        emit(True, {"formats": rows}, "")
+        return
+    from rich.table import Table
+
+    table = Table("format", "endings", "read", "written", "what")
+    for f in FORMATS.values():
+        read = "by ending" if f.read else ("by header" if f.read_table else "")
+        table.add_row(f.name, " ".join(f.suffixes), read, "export" if f.write else f.writes,
+                      f.description)  # fmt: skip
+    plain().print(table)

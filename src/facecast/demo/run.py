@@ -11,12 +11,11 @@ import numpy as np
 
 from facecast.demo.performance import six_emotions
 from facecast.errors import FacecastError
-from facecast.export.framecsv import write_frames_csv
+from facecast.formats.framecsv import write_frames_csv
 from facecast.pipeline import retarget_file
 from facecast.retarget.mapping import DEFAULT_MAPPING
 from facecast.sources.record import journal_path, record
-from facecast.sources.send import send_frames
-from facecast.sources.transport import Receiver
+from facecast.sources.transport import Receiver, send_frames
 
 __all__ = ["DemoReport", "EmotionRow", "run_demo"]
 
@@ -77,8 +76,8 @@ def stream_and_record(
 
 def author(take: Path, out: Path) -> dict:
     """Bake the take at 30 fps, simplify it within 0.002 rig units, store it in a Gesticon."""
-    from facecast.anim.ops import bake_take, simplify_take
     from facecast.gesticon import Gesticon
+    from facecast.pipeline import bake_take, simplify_take
 
     baked = out / "take_baked.fctake"
     bake_take(take, 30.0, DEFAULT_MAPPING, output=baked)
@@ -89,7 +88,7 @@ def author(take: Path, out: Path) -> dict:
     clip = lib.add(simple.take, "six emotions (demo)", "emotion", None, ["demo", "six-emotions"])
     glb = None
     try:
-        from facecast.export import export_take
+        from facecast.formats import export_take
 
         glb = export_take(simple.take, out / "take.glb")
     except FacecastError:  # the MakeHuman assets are missing: everything else still runs

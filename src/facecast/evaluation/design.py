@@ -13,9 +13,12 @@ import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
+
+from pydantic import AfterValidator, BeforeValidator, ConfigDict, Field, Strict
 
 from facecast.errors import DataFileError
+from facecast.models import FrozenModel, Name, Text, validate
 from facecast.textfiles import check_format, read_json, write_atomic
 
 __all__ = [
@@ -136,144 +139,136 @@ def _fail(path: str, where: str, message: str) -> DataFileError:
     return DataFileError(message, file=path, column=where)
 
 
-def _text(path: str, where: str, value: Any, default: str | None = None) -> str:
-    if value is None and default is not None:
-        return default
-    if not isinstance(value, str) or not value.strip():
-        raise _fail(path, where, "must be a non-empty string")
-    return value
+def _emotion_code(code: str | None) -> str | None:
+    if code is not None and not re.fullmatch(r"[A-Za-z0-9]{1,5}", code):
+        raise ValueError(f"{code!r}: 1-5 letters or digits (LimeSurvey codes)")
+    return code
+
+
+def _question_code(code: str | None) -> str | None:
+    if code is not None and not _CODE.match(code):
+        raise ValueError(f"{code!r}: letters and digits, starting with a letter")
+    return code
+
+
+def _not_ideal(kind: str) -> str:
+    if kind == "ideal":
+        raise ValueError("'ideal' is reserved for the ideal table")
+    return kind
+
+
+def _consecutive(levels: tuple[int, ...]) -> tuple[int, ...]:
+    if (
+        levels != tuple(range(levels[0], levels[0] + len(levels)))
+        or levels[0] < 0
+        or (levels[-1] > 99999)
+    ):
+        raise ValueError("must be consecutive non-negative integers, e.g. [0, 1, 2, 3, 4, 5]")
+    return levels
+
+
+class _EmotionModel(FrozenModel):
+    name: Name
+    code: Annotated[Name | None, AfterValidator(_emotion_code)] = None
+    label: Name | None = None
+
+
+def _named(value: Any) -> Any:
+    return {"name": value} if isinstance(value, str) else value  # "anger" is {"name": "anger"}
+
+
+class _StimulusModel(FrozenModel):
+    model_config = ConfigDict(frozen=True, extra="allow")
+
+    id: Name
+    type: Annotated[Name, AfterValidator(_not_ideal)]
+    emotion: Text
+    file: Text = ""
+    performer: Text = ""
+    code: Annotated[Name | None, AfterValidator(_question_code)] = None
+    word_code: Annotated[Name | None, AfterValidator(_question_code)] = None
+
+
+class _DesignFile(FrozenModel):
+    model_config = ConfigDict(frozen=True, extra="allow")
+
+    format: Text
+    version: int
+    id: Name
+    title: Text | None = None
+    emotions: Annotated[
+        tuple[Annotated[_EmotionModel, BeforeValidator(_named)], ...], Field(min_length=2)
+    ] = tuple(_EmotionModel(name=n) for n in EKMAN)
+    display_order: tuple[Text, ...] | None = None
+    levels: Annotated[
+        tuple[Annotated[int, Strict()], ...], Field(min_length=2), AfterValidator(_consecutive)
+    ] = (0, 1, 2, 3, 4, 5)
+    stimuli: Annotated[tuple[_StimulusModel, ...], Field(min_length=1)]
+    question: Name = (
+        "If you had to choose one word that qualifies the expression, what would it be?"
+    )
+    rating_question: Name = (
+        "How much does the face in the video express each emotion? (0 = not at all, 5 = fully)"
+    )
+    normalise_to: Text | None = None
+    comparisons: tuple[tuple[Text, Text], ...] | None = None
+
+
+def _once(path: str, field_: str, what: str, values: list[str]) -> None:
+    dup = {v for v in values if values.count(v) > 1}
+    if dup:
+        raise _fail(path, field_, f"{what} {sorted(dup)[0]!r} is used twice")
 
 
 def parse_design(data: Any, path: str) -> StudyDesign:
     """Validate a design given as parsed JSON; ``path`` names it in errors."""
     check_format(data, path, FORMAT, VERSION, DataFileError, "study design")
-    did = _text(path, "id", data.get("id"))
-    raw_em = data.get("emotions", list(EKMAN))
-    if not isinstance(raw_em, list) or len(raw_em) < 2:
-        raise _fail(path, "emotions", "must list at least two emotions")
-    emotions = []
-    for i, e in enumerate(raw_em):
-        where = f"emotions[{i}]"
-        if isinstance(e, str):
-            e = {"name": e}
-        if not isinstance(e, dict):
-            raise _fail(path, where, "must be a name or {name, code, label}")
-        name = _text(path, f"{where}.name", e.get("name"))
-        code = _text(path, f"{where}.code", e.get("code"), name[:3].upper())
-        if not re.fullmatch(r"[A-Za-z0-9]{1,5}", code):
-            raise _fail(
-                path, f"{where}.code", f"{code!r}: 1-5 letters or digits (LimeSurvey codes)"
-            )
-        label = _text(path, f"{where}.label", e.get("label"), _LABELS.get(name, name))
-        emotions.append(Emotion(name, code, label))
-    names = [e.name for e in emotions]
-    for what, values in (("name", names), ("code", [e.code.upper() for e in emotions])):
-        dup = {v for v in values if values.count(v) > 1}
-        if dup:
-            raise _fail(path, "emotions", f"emotion {what} {sorted(dup)[0]!r} is used twice")
-    default_order = [n for n in PAPER_DISPLAY_ORDER if n in names]
-    display = data.get(
-        "display_order", default_order if len(default_order) == len(names) else names
+    doc = validate(_DesignFile, data, path, DataFileError)
+    emotions = tuple(
+        Emotion(e.name, e.code or e.name[:3].upper(), e.label or _LABELS.get(e.name, e.name))
+        for e in doc.emotions
     )
-    if not isinstance(display, list) or sorted(display) != sorted(names):
+    names = [e.name for e in emotions]
+    _once(path, "emotions", "emotion name", names)
+    _once(path, "emotions", "emotion code", [e.code.upper() for e in emotions])
+    default_order = [n for n in PAPER_DISPLAY_ORDER if n in names]
+    display = doc.display_order or (default_order if len(default_order) == len(names) else names)
+    if sorted(display) != sorted(names):
         raise _fail(path, "display_order", "must list every emotion once")
-    levels = data.get("levels", [0, 1, 2, 3, 4, 5])
-    if (
-        not isinstance(levels, list)
-        or len(levels) < 2
-        or any(isinstance(v, bool) or not isinstance(v, int) for v in levels)
-        or levels != list(range(levels[0], levels[0] + len(levels)))
-        or levels[0] < 0
-        or levels[-1] > 99999
-    ):
-        raise _fail(
-            path, "levels", "must be consecutive non-negative integers, e.g. [0, 1, 2, 3, 4, 5]"
-        )
-    raw_st = data.get("stimuli")
-    if not isinstance(raw_st, list) or not raw_st:
-        raise _fail(path, "stimuli", "must list the videos")
     stimuli = []
-    for i, s in enumerate(raw_st):
-        where = f"stimuli[{i}]"
-        if not isinstance(s, dict):
-            raise _fail(path, where, "must be an object")
-        sid = _text(path, f"{where}.id", s.get("id"))
-        stype = _text(path, f"{where}.type", s.get("type"))
-        if stype == "ideal":
-            raise _fail(path, f"{where}.type", "'ideal' is reserved for the ideal table")
-        emotion = s.get("emotion")
-        if emotion not in names:
-            raise _fail(path, f"{where}.emotion", f"{emotion!r} is not one of the emotions")
-        code = _text(path, f"{where}.code", s.get("code"), f"V{i + 1:02d}")
-        word = _text(path, f"{where}.word_code", s.get("word_code"), f"W{i + 1:02d}")
-        for key, c in (("code", code), ("word_code", word)):
-            if not _CODE.match(c):
-                raise _fail(
-                    path, f"{where}.{key}", f"{c!r}: letters and digits, starting with a letter"
-                )
-        stimuli.append(
-            Stimulus(
-                id=sid,
-                file=str(s.get("file", "")),
-                type=stype,
-                emotion=emotion,
-                performer=str(s.get("performer", "")),
-                code=code,
-                word_code=word,
-            )
-        )
-    for what, values in (
-        ("id", [s.id for s in stimuli]),
-        ("code", [c.upper() for s in stimuli for c in (s.code, s.word_code)]),
-    ):
-        dup = {v for v in values if values.count(v) > 1}
-        if dup:
-            raise _fail(path, "stimuli", f"stimulus {what} {sorted(dup)[0]!r} is used twice")
-    types = list(dict.fromkeys(s.type for s in stimuli))
-    normalise_to = data.get("normalise_to", "reference" if "reference" in types else types[0])
+    for i, st in enumerate(doc.stimuli):
+        if st.emotion not in names:
+            raise _fail(path, f"stimuli[{i}].emotion", f"{st.emotion!r} is not one of the emotions")
+        code, word = st.code or f"V{i + 1:02d}", st.word_code or f"W{i + 1:02d}"
+        stimuli.append(Stimulus(st.id, st.file, st.type, st.emotion, st.performer, code, word))
+    _once(path, "stimuli", "stimulus id", [st.id for st in stimuli])
+    _once(path, "stimuli", "stimulus code",
+          [c.upper() for st in stimuli for c in (st.code, st.word_code)])  # fmt: skip
+    types = list(dict.fromkeys(st.type for st in stimuli))
+    normalise_to = doc.normalise_to or ("reference" if "reference" in types else types[0])
     if normalise_to not in types:
         raise _fail(
             path, "normalise_to", f"{normalise_to!r} is not a stimulus type ({', '.join(types)})"
         )
-    default_pairs = [["ideal", t] for t in types] + (
-        [["live", "rendered"]] if {"live", "rendered"} <= set(types) else []
+    default_pairs = [("ideal", t) for t in types] + (
+        [("live", "rendered")] if {"live", "rendered"} <= set(types) else []
     )
-    comparisons = data.get("comparisons", default_pairs)
-    if not isinstance(comparisons, list):
-        raise _fail(path, "comparisons", "must be a list of [type, type] pairs")
+    comparisons = doc.comparisons if doc.comparisons is not None else tuple(default_pairs)
     for i, pair in enumerate(comparisons):
-        if (
-            not isinstance(pair, list)
-            or len(pair) != 2
-            or any(p not in [*types, "ideal"] for p in pair)
-        ):
+        if any(p not in [*types, "ideal"] for p in pair):
             raise _fail(path, f"comparisons[{i}]", f"must be two of: ideal, {', '.join(types)}")
-    known = {
-        "format", "version", "id", "title", "emotions", "display_order", "levels", "stimuli",
-        "question", "rating_question", "normalise_to", "comparisons",
-    }  # fmt: skip
     return StudyDesign(
-        id=did,
-        title=str(data.get("title", did)),
-        emotions=tuple(emotions),
+        id=doc.id,
+        title=doc.title if doc.title is not None else doc.id,
+        emotions=emotions,
         display_order=tuple(display),
-        levels=tuple(levels),
+        levels=doc.levels,
         stimuli=tuple(stimuli),
-        question=_text(
-            path,
-            "question",
-            data.get("question"),
-            "If you had to choose one word that qualifies the expression, what would it be?",
-        ),
-        rating_question=_text(
-            path,
-            "rating_question",
-            data.get("rating_question"),
-            "How much does the face in the video express each emotion? (0 = not at all, 5 = fully)",
-        ),
+        question=doc.question,
+        rating_question=doc.rating_question,
         normalise_to=normalise_to,
-        comparisons=tuple((a, b) for a, b in comparisons),
-        meta={k: v for k, v in data.items() if k not in known},
+        comparisons=tuple(comparisons),
+        meta=dict(doc.model_extra or {}),
     )
 
 

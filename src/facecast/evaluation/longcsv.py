@@ -12,10 +12,10 @@ import os
 
 import numpy as np
 
+from facecast.csvtable import check_row_lengths, read_table
 from facecast.errors import InputFileError
 from facecast.evaluation.design import StudyDesign
 from facecast.evaluation.responses import MISSING, Responses
-from facecast.sources.tabular import check_row_lengths, read_table
 
 __all__ = ["LONG_COLUMNS", "is_long_header", "read_long_csv"]
 

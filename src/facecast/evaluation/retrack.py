@@ -51,7 +51,7 @@ __all__ = [
     "compare",
     "gaze_weights",
     "read_labels",
-    "retrack",
+    "retrack_take",
     "take_labels",
 ]
 
@@ -350,18 +350,20 @@ def _judge(obs, ref, seen, t_video, labels, notes):
     return segments, round(float(np.mean(list(by.values()))), 4), by
 
 
-def retrack(
+def retrack_take(
     video: str | os.PathLike,
-    reference: str | os.PathLike,
+    take,
     *,
+    reference_name: str = "",
     model: str | os.PathLike | None = None,
     labels: str | os.PathLike | list[Label] | None = None,
     start: float = 0.0,
     max_lag: int = 5,
     progress: Callable[[int, int | None], None] | None = None,
 ) -> RetrackReport:
-    """Track every frame of ``video`` and compare with the take ``reference`` that drove it
-    (``progress(done, total)`` after each tracked frame).
+    """Track every frame of ``video`` and compare with the ``take`` that drove it (named
+    ``reference_name`` in errors and the report; ``progress(done, total)`` after each tracked
+    frame). :func:`facecast.pipeline.retrack` takes the take's file.
 
     Raises
     ------
@@ -369,10 +371,8 @@ def retrack(
         Missing or unreadable video, take, labels or model (naming the file); a take of another
         length than the video.
     """
-    from facecast.sources.files import import_take
     from facecast.sources.mediapipe import model_info, read_video
 
-    take = import_take(reference)  # a take, or any frame file that drove a render
     if isinstance(labels, (str, os.PathLike)):
         labels = read_labels(labels)
     elif labels is None:
@@ -382,8 +382,8 @@ def retrack(
     try:
         report = compare(observed, take.frames, start=start, labels=labels, max_lag=max_lag)
     except FacecastError as e:
-        raise FacecastError(e.message, file=str(reference)) from None
+        raise FacecastError(e.message, file=reference_name or None) from None
     if not labels:
         report.notes.append("no labelled segments (give --labels CSV): no emotions judged")
-    report.video, report.reference, report.model = str(video), str(reference), info
+    report.video, report.reference, report.model = str(video), reference_name, info
     return report

@@ -13,12 +13,14 @@ Curves and raw frames are stored as the ``.fctake`` bytes of the clip's take (no
 from __future__ import annotations
 
 import json
+import logging
 import os
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, Literal
 
+from pydantic import BeforeValidator, ConfigDict, Strict
 from sqlalchemy import (
     Column,
     Float,
@@ -43,10 +45,13 @@ from sqlalchemy.exc import SQLAlchemyError
 
 from facecast.archive import open_archive, read_json_member, read_member
 from facecast.errors import FacecastError, TakeError
+from facecast.models import FrozenModel, validate
 from facecast.takes import Take
-from facecast.textfiles import json_type, replacing
+from facecast.textfiles import replacing
 
 __all__ = ["CATEGORIES", "MIGRATIONS", "Clip", "Gesticon", "GesticonError", "default_db_path"]
+
+_log = logging.getLogger(__name__)
 
 CATEGORIES = ("emotion", "gesture", "gloss", "viseme", "expression", "other")
 
@@ -55,23 +60,66 @@ class GesticonError(FacecastError):
     """A clip library problem (missing database, unknown clip, bad clip file)."""
 
 
-def _check_fields(fields: dict[str, Any]) -> None:
-    """The classification rules, the same for ``add`` and ``update``: a non-empty name, a known
-    category, text (or None) for emotion, performer and notes, tags as a list of non-empty
-    text."""
-    if "name" in fields and not (isinstance(fields["name"], str) and fields["name"].strip()):
-        raise GesticonError("a clip needs a name")
-    if "category" in fields and fields["category"] not in CATEGORIES:
-        raise GesticonError(
-            f"unknown category {fields['category']!r} (categories: {', '.join(CATEGORIES)})"
-        )
-    for key in ("emotion", "performer", "notes"):
-        if fields.get(key) is not None and not isinstance(fields[key], str):
-            raise GesticonError(f"{key} must be text, not {fields[key]!r}")
-    if "tags" in fields and fields["tags"] is not None:
-        tags_ = fields["tags"]
-        if isinstance(tags_, str) or not all(isinstance(t, str) and t.strip() for t in tags_):
-            raise GesticonError(f"tags must be a list of non-empty words, not {tags_!r}")
+def _name(value: Any) -> Any:
+    if not (isinstance(value, str) and value.strip()):
+        raise ValueError("a clip needs a name")
+    return value
+
+
+def _category(value: Any) -> Any:
+    if value not in CATEGORIES:
+        raise ValueError(f"unknown category {value!r} (categories: {', '.join(CATEGORIES)})")
+    return value
+
+
+def _tags(value: Any) -> Any:
+    if (
+        isinstance(value, str)
+        or not isinstance(value, list | tuple)
+        or not all(isinstance(t, str) and t.strip() for t in value)
+    ):
+        raise ValueError(f"tags must be a list of non-empty words, not {value!r}")
+    return value
+
+
+def _text_field(name: str):
+    def check(value: Any) -> Any:
+        if value is not None and not isinstance(value, str):
+            raise ValueError(f"{name} must be text, not {value!r}")
+        return value
+
+    return BeforeValidator(check)
+
+
+class ClipFields(FrozenModel):
+    """A clip's classification, the same rules for ``add``, ``update`` and an imported clip
+    file: a non-empty name, a known category, text (or None) for emotion, performer and notes,
+    tags as a list of non-empty words. A field left None is not being set."""
+
+    name: Annotated[str | None, BeforeValidator(_name)] = None
+    category: Annotated[str | None, BeforeValidator(_category)] = None
+    emotion: Annotated[str | None, _text_field("emotion")] = None
+    performer: Annotated[str | None, _text_field("performer")] = None
+    notes: Annotated[str | None, _text_field("notes")] = None
+    tags: Annotated[tuple[str, ...] | None, BeforeValidator(_tags)] = None
+
+
+class _ClipFile(ClipFields):
+    """``clip.json`` in a ``.fcclip``: the fields, and what the library wrote beside them."""
+
+    model_config = ConfigDict(frozen=True, extra="allow")
+
+    format: Literal["facecast.clip"]
+    version: Literal[1]
+    name: Annotated[str, BeforeValidator(_name)]
+    category: Annotated[str, BeforeValidator(_category)] = "other"
+    tags: Annotated[tuple[str, ...], BeforeValidator(_tags)] = ()
+    has_raw: Annotated[bool, Strict()] = True
+
+
+def _check_fields(fields: dict[str, Any], file: str | None = None) -> None:
+    """The classification rules (:class:`ClipFields`), one line naming the field."""
+    validate(ClipFields, fields, file, GesticonError)
 
 
 def default_db_path() -> Path:
@@ -236,6 +284,7 @@ class Gesticon:
                     insert(migrations_table).values(version=version, name=name, applied=_now())
                 )
                 applied.append(version)
+                _log.info("clip library %s: migration %d (%s) applied", self.url, version, name)
         return applied
 
     def schema_version(self) -> int:
@@ -402,26 +451,16 @@ class Gesticon:
         with open_archive(path, shown, GesticonError, "facecast clip file") as z:
             info = read_json_member(z, "clip.json", shown, GesticonError)
             data = read_member(z, "take.fctake", shown, GesticonError)
-        if info.get("format") != "facecast.clip" or info.get("version") != 1:
+        if (
+            not isinstance(info, dict)
+            or info.get("format") != "facecast.clip"
+            or (info.get("version") != 1)
+        ):
             raise GesticonError("not a version-1 facecast clip", file=shown, column="format")
-        json_type(info.get("name"), str, shown, "name", GesticonError)
-        for key in ("category", "emotion", "performer", "notes"):
-            if info.get(key) is not None:
-                json_type(info[key], str, shown, key, GesticonError)
-        tags = json_type(info.get("tags", []), list, shown, "tags", GesticonError)
-        if not all(isinstance(t, str) for t in tags):
-            raise GesticonError("tags are not words", file=shown, column="tags")
+        clip = validate(_ClipFile, info, shown, GesticonError)
         try:
             take = Take.from_bytes(data, shown)
         except TakeError as e:
             raise GesticonError(f"the clip's take is damaged: {e.message}", file=shown) from e
-        return self.add(
-            take,
-            info["name"],
-            info.get("category", "other"),
-            info.get("emotion"),
-            info.get("tags", []),
-            info.get("performer"),
-            info.get("notes"),
-            keep_raw=bool(info.get("has_raw", True)),
-        )
+        return self.add(take, clip.name, clip.category, clip.emotion, list(clip.tags),
+                        clip.performer, clip.notes, keep_raw=clip.has_raw)  # fmt: skip

@@ -11,88 +11,9 @@ __all__ = ["describe_mapping", "describe_steps"]
 
 
 def describe_steps(mapping: Mapping) -> list[dict[str, Any]]:
-    """Each post-processing step in application order, with ``enabled`` and a one-line summary."""
-    s = mapping.steps
-    out = []
-    c = s["input_clamp"]
-    out.append(
-        {
-            "step": "input_clamp",
-            "enabled": c["enabled"],
-            "what": f"weights clamped to [{c['min']:g}, {c['max']:g}]",
-        }
-    )
-    out.append(
-        {
-            "step": "hold_untracked",
-            "enabled": s["hold_untracked"]["enabled"],
-            "what": "untracked frames hold the last tracked pose; neutral before the first",
-        }
-    )
-    lc = s["log_compression"]
-    out.append(
-        {
-            "step": "log_compression",
-            "enabled": lc["enabled"],
-            "what": f"d <- sign(d) * log_{lc['base']:g}(1 + |d|) per component",
-        }
-    )
-    rg = s["range_gain"]
-    out.append(
-        {
-            "step": "range_gain",
-            "enabled": rg["enabled"],
-            "what": f"{', '.join(rg['controls']) or '(no controls)'} x {rg['gain']:g}, after "
-            "compression, before the limits",
-        }
-    )
-    for d in s["derived"]:
-        terms = " + ".join(d["mean_of"])
-        out.append(
-            {
-                "step": "derived",
-                "enabled": True,
-                "what": f"{d['property']} = clamp({d['gain']:g} * mean({terms}))",
-            }
-        )
-    out.append(
-        {
-            "step": "limits",
-            "enabled": s["limits"]["enabled"],
-            "what": "every channel clamped to its rig limits",
-        }
-    )
-    for c in s["extra_clamps"]:
-        rng = f"[{c.get('min', '-inf')}, {c.get('max', 'inf')}]"
-        out.append(
-            {
-                "step": "extra_clamp",
-                "enabled": c.get("enabled", True),
-                "what": f"{c['channel']} in {rng}",
-            }
-        )
-    for b in s["bone_linear"]:
-        terms = " + ".join(f"{g:g}*{src}" for src, g in b["terms"].items())
-        out.append({"step": "bone_linear", "enabled": True, "what": f"{b['channel']} = {terms}"})
-    h = s["head"]
-    signs = ", ".join(f"{v:+g}" for v in h["axis_signs"])
-    out.append(
-        {
-            "step": "head",
-            "enabled": h["enabled"],
-            "what": f"{h['bone']}.q = (w, x, y, z) * (1, {signs})",
-        }
-    )
-    g = s["gaze"]
-    out.append(
-        {
-            "step": "gaze",
-            "enabled": g["enabled"],
-            "what": f"{'/'.join(g['bones'])} pitch = {g['pitch_sign']:+g}*pitch, "
-            f"yaw = {g['yaw_sign']:+g}*yaw, from the {g['source_eye']} eye(s)",
-        }
-    )
-    return out
+    """Each post-processing step in application order, with ``enabled`` and a one-line summary
+    (:meth:`facecast.retarget.steps.Steps.describe`)."""
+    return mapping.steps.describe()
 
 
 def describe_mapping(mapping: Mapping, rig: ControlRig | None = None) -> dict[str, Any]:

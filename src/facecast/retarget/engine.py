@@ -119,8 +119,8 @@ def compile_plan(mapping: Mapping, rig: ControlRig, schema: Schema | str) -> Pla
 
     # Rows in the mapping's name space: one per source channel name that has entries or terms.
     row_names = list(dict.fromkeys([e.source for e in mapping.entries]))
-    for b in steps["bone_linear"]:
-        row_names += [s for s in b["terms"] if s not in row_names]
+    for b in steps.bone_linear:
+        row_names += [s for s in b.terms if s not in row_names]
     rows = np.zeros((len(row_names), n_ch), dtype=np.float64)
     row_of = {n: i for i, n in enumerate(row_names)}
     for i, e in enumerate(mapping.entries):
@@ -133,12 +133,12 @@ def compile_plan(mapping: Mapping, rig: ControlRig, schema: Schema | str) -> Pla
             if axis in control.axes:  # locked axes are not channels: their offsets are dropped
                 rows[row_of[e.source], rig.index[f"{e.control}.{axis}"]] += value
     bone_cols = []
-    for i, b in enumerate(steps["bone_linear"]):
-        col = _channel(rig, b["channel"], f"steps.bone_linear[{i}].channel")
+    for i, b in enumerate(steps.bone_linear):
+        col = _channel(rig, b.channel, f"steps.bone_linear[{i}].channel")
         if col < n_ctrl:
-            raise MappingError("bone_linear must target a bone channel", column=b["channel"])
+            raise MappingError("bone_linear must target a bone channel", column=b.channel)
         bone_cols.append(col)
-        for src, gain in b["terms"].items():
+        for src, gain in b.terms.items():
             rows[row_of[src], col] += gain
 
     # Input channels → rows: by name inside the name space, else through the schema tables.
@@ -166,43 +166,41 @@ def compile_plan(mapping: Mapping, rig: ControlRig, schema: Schema | str) -> Pla
     driven = np.zeros(n_ch, dtype=bool)
     driven[:n_ctrl] = True
     driven[bone_cols] = True
-    head = steps["head"]
-    if head["enabled"]:
-        cols = [_channel(rig, f"{head['bone']}.q{c}", "steps.head.bone") for c in "wxyz"]
-        signs = [1.0, *head["axis_signs"]]
+    head = steps.head
+    if head.enabled:
+        cols = [_channel(rig, f"{head.bone}.q{c}", "steps.head.bone") for c in "wxyz"]
+        signs = [1.0, *head.axis_signs]
         for j, (col, sign) in enumerate(zip(cols, signs, strict=True)):
             matrix[k + j, col] = sign
         driven[cols] = True
-    gaze = steps["gaze"]
-    if gaze["enabled"]:
-        left, right = gaze["bones"]
+    gaze = steps.gaze
+    if gaze.enabled:
+        left, right = gaze.bones
         cols = [
             _channel(rig, f"{bone}.{c}", "steps.gaze.bones")
             for bone in (left, right)
             for c in ("pitch", "yaw")
         ]
         # FrameBatch.eyes columns: left pitch, left yaw, right pitch, right yaw.
-        src = {"each": (0, 1, 2, 3), "left": (0, 1, 0, 1), "right": (2, 3, 2, 3)}[
-            gaze["source_eye"]
-        ]
-        signs = (gaze["pitch_sign"], gaze["yaw_sign"]) * 2
+        src = {"each": (0, 1, 2, 3), "left": (0, 1, 0, 1), "right": (2, 3, 2, 3)}[gaze.source_eye]
+        signs = (gaze.pitch_sign, gaze.yaw_sign) * 2
         for col, s_row, sign in zip(cols, src, signs, strict=True):
             matrix[k + 4 + s_row, col] += sign
         driven[cols] = True
 
-    derived = steps["derived"]
+    derived = steps.derived
     d_matrix = np.zeros((n_ctrl, len(derived)), dtype=np.float32)
     d_cols, d_lo, d_hi = [], [], []
     lo_all, hi_all = rig.limits
     for j, d in enumerate(derived):
-        col = _channel(rig, d["property"], f"steps.derived[{j}].property")
+        col = _channel(rig, d.property, f"steps.derived[{j}].property")
         if not n_ctrl <= col < n_ctrl + len(rig.properties):
-            raise MappingError(f"{d['property']!r} is not a rig property", column="steps.derived")
-        for name in d["mean_of"]:
+            raise MappingError(f"{d.property!r} is not a rig property", column="steps.derived")
+        for name in d.mean_of:
             c = _channel(rig, name, f"steps.derived[{j}].mean_of")
             if c >= n_ctrl:
                 raise MappingError(f"{name!r} is not a control channel", column="steps.derived")
-            d_matrix[c, j] += d["gain"] / len(d["mean_of"])
+            d_matrix[c, j] += d.gain / len(d.mean_of)
         d_cols.append(col)
         d_lo.append(lo_all[col])
         d_hi.append(hi_all[col])
@@ -211,32 +209,34 @@ def compile_plan(mapping: Mapping, rig: ControlRig, schema: Schema | str) -> Pla
     matrix[k + 8, ~driven] = neutral[~driven]
 
     extra = []
-    for j, c in enumerate(steps["extra_clamps"]):
-        if c.get("enabled", True):
-            col = _channel(rig, c["channel"], f"steps.extra_clamps[{j}].channel")
-            extra.append((col, c.get("min", -math.inf), c.get("max", math.inf)))
+    for j, c in enumerate(steps.extra_clamps):
+        if c.enabled:
+            col = _channel(rig, c.channel, f"steps.extra_clamps[{j}].channel")
+            extra.append(
+                (col, -math.inf if c.min is None else c.min, math.inf if c.max is None else c.max)
+            )
 
     gain = None
-    rg = steps["range_gain"]
-    if rg["enabled"] and rg["controls"]:
+    rg = steps.range_gain
+    if rg.enabled and rg.controls:
         gain = np.ones(n_ctrl, dtype=np.float32)
         names = {c.name for c in rig.controls}
-        for name in rg["controls"]:
+        for name in rg.controls:
             if name not in names:
                 raise MappingError(f"rig {rig.id} has no control {name!r}",
                                    column="steps.range_gain.controls")  # fmt: skip
             for j, ch in enumerate(rig.channels[:n_ctrl]):
                 if ch.split(".")[0] == name:
-                    gain[j] = rg["gain"]
-    clamp = steps["input_clamp"]
-    comp = steps["log_compression"]
-    limits = steps["limits"]["enabled"]
+                    gain[j] = rg.gain
+    clamp = steps.input_clamp
+    comp = steps.log_compression
+    limits = steps.limits.enabled
     return Plan(
         schema=schema,
         matrix=np.ascontiguousarray(matrix, dtype=np.float32),
-        clamp_in=(np.float32(clamp["min"]), np.float32(clamp["max"])) if clamp["enabled"] else None,
+        clamp_in=(np.float32(clamp.min), np.float32(clamp.max)) if clamp.enabled else None,
         n_control=n_ctrl,
-        log_scale=np.float32(1.0 / math.log(comp["base"])) if comp["enabled"] else None,
+        log_scale=np.float32(1.0 / math.log(comp.base)) if comp.enabled else None,
         gain=gain,
         derived_matrix=d_matrix if derived else None,
         derived_cols=np.array(d_cols, dtype=np.intp),
@@ -245,7 +245,7 @@ def compile_plan(mapping: Mapping, rig: ControlRig, schema: Schema | str) -> Pla
         limit_lo=lo_all.astype(np.float32) if limits else None,
         limit_hi=hi_all.astype(np.float32) if limits else None,
         extra=tuple(extra),
-        hold=steps["hold_untracked"]["enabled"],
+        hold=steps.hold_untracked.enabled,
         neutral=neutral,
     )
 

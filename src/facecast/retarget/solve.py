@@ -24,6 +24,7 @@ from facecast.character.model import FaceModel
 from facecast.errors import MappingError
 from facecast.frames import FrameBatch
 from facecast.retarget.mapping import Mapping, load_mapping, parse_mapping
+from facecast.retarget.steps import BoneLinear, LogCompression, Steps
 from facecast.rig import ControlRig, load_rig
 from facecast.rig.drivers import DriverMatrix
 
@@ -44,17 +45,12 @@ def compress_inverse(u: np.ndarray, base: float = BASE) -> np.ndarray:
 
 def _steps(log_compression: bool, jaw: dict[str, float]) -> dict:
     paper = load_mapping("paper").steps
-    return {
-        "input_clamp": {"enabled": True, "min": 0.0, "max": 1.0},
-        "hold_untracked": {"enabled": True},
-        "log_compression": {"enabled": log_compression, "base": BASE},
-        "derived": [],
-        "limits": {"enabled": True},
-        "extra_clamps": [],
-        "bone_linear": [{"channel": "Jaw.rot_z", "terms": jaw}] if jaw else [],
-        "head": dict(paper["head"]),
-        "gaze": {**paper["gaze"], "source_eye": "each"},
-    }
+    return Steps(
+        log_compression=LogCompression(enabled=log_compression, base=BASE),
+        bone_linear=(BoneLinear(channel="Jaw.rot_z", terms=jaw),) if jaw else (),
+        head=paper.head,
+        gaze=paper.gaze.model_copy(update={"source_eye": "each"}),
+    ).to_dict()
 
 
 def _entries(rig: ControlRig, rows: dict[str, np.ndarray], log_compression: bool) -> list[dict]:
@@ -214,9 +210,9 @@ def refit(
     nc = rig.n_control_channels
     design, lam, ub = _design(model, rig, ridge)
     steps = base.steps
-    log = steps["log_compression"]["enabled"]
-    gain = steps["range_gain"]
-    gained = set(gain["controls"]) if gain["enabled"] else set()
+    log = steps.log_compression.enabled
+    gain = steps.range_gain
+    gained = set(gain.controls) if gain.enabled else set()
     if base.source_schema == "arkit52":
         shape_of = {n: n for n in get_schema("arkit52").channels}
     else:
@@ -329,7 +325,7 @@ def set_row(
     u = np.zeros(rig.n_control_channels)
     for channel, value in rig_pose.items():
         u[rig.index[channel]] = value
-    log = mapping.steps["log_compression"]["enabled"]
+    log = mapping.steps.log_compression.enabled
     data = mapping.to_dict()
     data["entries"] = [e for e in data["entries"] if e["source"] != source]
     data["entries"] += _entries(rig, {source: u}, log)

@@ -15,11 +15,13 @@ import os
 from dataclasses import dataclass, field
 from functools import cached_property
 from importlib import resources
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationInfo, field_validator
 
 from facecast.errors import RigError
+from facecast.models import Finite, FrozenModel, Name, Text, validate
 from facecast.textfiles import check_format, read_json
 
 __all__ = ["Bone", "Control", "ControlRig", "Driver", "Property", "load_rig", "rig_ids"]
@@ -135,105 +137,119 @@ def _fail(path: str, field_: str, message: str) -> RigError:
     return RigError(message, file=path, column=field_)
 
 
-def _list(data: dict, key: str, path: str) -> list:
-    value = data.get(key, [])
-    if not isinstance(value, list):
-        raise _fail(path, key, "must be a list")
+def _ordered(value: tuple[float, float]) -> tuple[float, float]:
+    if value[0] > value[1]:
+        raise ValueError(f"min {value[0]} is above max {value[1]}")
     return value
 
 
-def _num(path: str, where: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise _fail(path, where, f"must be a finite number, got {value!r}")
-    return float(value)
+#: ``[min, max]``, finite, min ≤ max
+Range = Annotated[tuple[Finite, Finite], AfterValidator(_ordered)]
 
 
-def _range(path: str, where: str, value: Any) -> tuple[float, float]:
-    if not isinstance(value, list) or len(value) != 2:
-        raise _fail(path, where, f"must be [min, max], got {value!r}")
-    lo, hi = _num(path, where, value[0]), _num(path, where, value[1])
-    if lo > hi:
-        raise _fail(path, where, f"min {lo} is above max {hi}")
-    return lo, hi
+class _Open(FrozenModel):
+    """A rig file's entries keep the fields facecast does not interpret (notes, provenance)."""
+
+    model_config = ConfigDict(frozen=True, extra="allow")
+
+
+class _ControlModel(_Open):
+    name: Name
+    axes: dict[Text, Range]
+
+    @field_validator("axes")
+    @classmethod
+    def _some(cls, axes: dict) -> dict:
+        if not axes:
+            raise ValueError("must map at least one free axis to [min, max]")
+        if any(a not in AXES for a in axes):
+            raise ValueError(f"axes are x, y, z; got {list(axes)}")
+        return axes
+
+
+class _PropertyModel(_Open):
+    name: Name
+    min: Finite
+    max: Finite
+    default: Finite | None = None
+
+    @field_validator("default")
+    @classmethod
+    def _inside(cls, default: float | None, info: ValidationInfo) -> float | None:
+        lo, hi = info.data.get("min"), info.data.get("max")
+        if default is not None and lo is not None and hi is not None and not lo <= default <= hi:
+            raise ValueError(f"default {default} is outside [{lo}, {hi}]")
+        return default
+
+
+class _ChannelModel(_Open):
+    min: Finite | None = None
+    max: Finite | None = None
+    default: Finite | None = None
+
+
+class _BoneModel(_Open):
+    name: Name
+    channels: Annotated[dict[Text, _ChannelModel], Field(min_length=1)]
+
+
+class _DriverModel(_Open):
+    channel: Text
+    shape: Name
+    k: Finite
+    range: Range = (0.0, 1.0)
+
+
+class _RigFile(_Open):
+    format: Text
+    version: int
+    id: Name
+    description: Text = ""
+    controls: tuple[_ControlModel, ...] = ()
+    properties: tuple[_PropertyModel, ...] = ()
+    bones: tuple[_BoneModel, ...] = ()
+    drivers: tuple[_DriverModel, ...] = ()
+
+
+def _extra(model: BaseModel) -> dict[str, Any]:
+    return dict(model.model_extra or {})
 
 
 def _parse(data: Any, path: str) -> ControlRig:
     check_format(data, path, FORMAT, VERSION, RigError, "rig file")
-    rid = data.get("id")
-    if not isinstance(rid, str) or not rid:
-        raise _fail(path, "id", "must be a non-empty string")
-    controls = []
-    for i, c in enumerate(_list(data, "controls", path)):
-        where = f"controls[{i}]"
-        name = c.get("name") if isinstance(c, dict) else None
-        if not isinstance(name, str) or not name:
-            raise _fail(path, f"{where}.name", "must be a non-empty string")
-        axes_raw = c.get("axes")
-        if not isinstance(axes_raw, dict) or not axes_raw:
-            raise _fail(path, f"{where}.axes", "must map at least one free axis to [min, max]")
-        if any(a not in AXES for a in axes_raw):
-            raise _fail(path, f"{where}.axes", f"axes are x, y, z; got {list(axes_raw)}")
-        axes = {a: _range(path, f"{where}.axes.{a}", axes_raw[a]) for a in AXES if a in axes_raw}
-        info = {k: v for k, v in c.items() if k not in ("name", "axes")}
-        controls.append(Control(name, axes, info))
-    properties = []
-    for i, p in enumerate(_list(data, "properties", path)):
-        where = f"properties[{i}]"
-        if not isinstance(p, dict) or not isinstance(p.get("name"), str):
-            raise _fail(path, f"{where}.name", "must be a non-empty string")
-        lo = _num(path, f"{where}.min", p.get("min"))
-        hi = _num(path, f"{where}.max", p.get("max"))
-        default = _num(path, f"{where}.default", p.get("default", lo if lo > 0 else 0.0))
-        if not lo <= default <= hi:
-            raise _fail(path, f"{where}.default", f"default {default} is outside [{lo}, {hi}]")
-        info = {k: v for k, v in p.items() if k not in ("name", "min", "max", "default")}
-        properties.append(Property(p["name"], lo, hi, default, info))
-    bones = []
-    for i, b in enumerate(_list(data, "bones", path)):
-        where = f"bones[{i}]"
-        if not isinstance(b, dict) or not isinstance(b.get("name"), str):
-            raise _fail(path, f"{where}.name", "must be a non-empty string")
-        chans = b.get("channels")
-        if not isinstance(chans, dict) or not chans:
-            raise _fail(path, f"{where}.channels", "must name at least one channel")
-        for ch, spec in chans.items():
-            if not isinstance(spec, dict):
-                raise _fail(path, f"{where}.channels.{ch}", "must be an object")
-            for key in ("min", "max", "default"):
-                if key in spec:
-                    _num(path, f"{where}.channels.{ch}.{key}", spec[key])
-        info = {k: v for k, v in b.items() if k not in ("name", "channels")}
-        bones.append(Bone(b["name"], dict(chans), info))
-    rig = ControlRig(
-        id=rid,
-        description=str(data.get("description", "")),
-        controls=tuple(controls),
-        properties=tuple(properties),
-        bones=tuple(bones),
-        drivers=(),
-        meta={k: v for k, v in data.items() if k not in ("controls", "properties", "bones")},
+    doc = validate(_RigFile, data, path, RigError)
+    controls = tuple(
+        Control(c.name, {a: c.axes[a] for a in AXES if a in c.axes}, _extra(c))
+        for c in doc.controls
     )
+    properties = []
+    for i, p in enumerate(doc.properties):
+        default = p.default if p.default is not None else (p.min if p.min > 0 else 0.0)
+        if not p.min <= default <= p.max:  # the implied default (the file gives none)
+            raise _fail(path, f"properties[{i}].default",
+                        f"default {default} is outside [{p.min}, {p.max}]")  # fmt: skip
+        properties.append(Property(p.name, p.min, p.max, default, _extra(p)))
+    bones = tuple(
+        Bone(b.name, {ch: spec.model_dump(exclude_none=True) for ch, spec in b.channels.items()},
+             _extra(b))
+        for b in doc.bones
+    )  # fmt: skip
     seen: set[str] = set()
     for name in [c.name for c in controls] + [p.name for p in properties]:
         if name in seen:
             raise _fail(path, "controls", f"name {name!r} is used twice")
         seen.add(name)
+    meta = {k: v for k, v in data.items() if k not in ("controls", "properties", "bones")}
+    rig = ControlRig(doc.id, doc.description, controls, tuple(properties), bones, (), meta)
     if len(set(rig.channels)) != len(rig.channels):
         raise _fail(path, "bones", "two rig channels share a name")
-    drivers = []
-    for i, d in enumerate(_list(data, "drivers", path)):
-        where = f"drivers[{i}]"
-        if not isinstance(d, dict) or d.get("channel") not in rig.index:
-            got = d.get("channel") if isinstance(d, dict) else d
-            raise _fail(path, f"{where}.channel", f"unknown rig channel {got!r}")
-        if not isinstance(d.get("shape"), str) or not d["shape"]:
-            raise _fail(path, f"{where}.shape", "must name a shape")
-        lo, hi = _range(path, f"{where}.range", d.get("range", [0.0, 1.0]))
-        info = {k: v for k, v in d.items() if k not in ("channel", "shape", "k", "range")}
-        drivers.append(
-            Driver(d["channel"], d["shape"], _num(path, f"{where}.k", d.get("k")), lo, hi, info)
-        )
-    return dataclasses.replace(rig, drivers=tuple(drivers))  # a new rig: frozen means frozen
+    for i, d in enumerate(doc.drivers):
+        if d.channel not in rig.index:
+            raise _fail(path, f"drivers[{i}].channel", f"unknown rig channel {d.channel!r}")
+    drivers = tuple(
+        Driver(d.channel, d.shape, d.k, d.range[0], d.range[1], _extra(d)) for d in doc.drivers
+    )
+    return dataclasses.replace(rig, drivers=drivers)  # a new rig: frozen means frozen
 
 
 def rig_ids() -> tuple[str, ...]:

@@ -1,9 +1,5 @@
-"""Tracker sources: pure decoders and file readers that produce FrameBatch objects.
+"""Tracker sources: the network codecs (pure decoders and encoders), the source registry, the
+receivers and the sender (``sources.transport``, the only socket code) and recording.
 
-File readers are registered by what they recognise in a file's header row, so the CLI can take
-any supported file without a format flag (CONVENTIONS rule 3).
+Frame files (``.fsb``, ``.gesichter``, take CSVs, ...) are :mod:`facecast.formats`.
 """
-
-from facecast.sources.files import read_frames
-
-__all__ = ["read_frames"]

@@ -4,7 +4,7 @@ Pure codec: :func:`decode_message` turns one whole message into a message object
 ``encode_*`` functions do the reverse (little-endian). :class:`MessageStream` reassembles a TCP
 byte stream split anywhere; :class:`FaceShiftDecoder` turns messages into frames, honouring the
 blendshape names message (without one, the 48- or 51-name list is used only when the count
-matches). ``.fsb`` files are the TCP stream stored verbatim (:func:`read_fsb`).
+matches). ``.fsb`` files (the TCP stream stored verbatim) are :mod:`facecast.formats.fsb`.
 
 Robust rules (§2.11): sizes are checked before every read and capped; unknown top-level ids and
 sub-blocks are skipped by their size; a bad message raises :class:`DecodeError` and the stream goes
@@ -14,18 +14,15 @@ on; only a size above the cap desynchronises a TCP stream.
 from __future__ import annotations
 
 import math
-import os
 import struct
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
 from facecast.channels import get_schema
-from facecast.errors import DecodeError, InputFileError, StreamOutOfStep
-from facecast.frames import FrameBatch
-from facecast.sources.frame import Frame, frames_to_batch
+from facecast.errors import DecodeError, StreamOutOfStep
+from facecast.sources.frame import Frame
 
 __all__ = [
     "COMMANDS",
@@ -41,7 +38,6 @@ __all__ = [
     "encode_names",
     "encode_rig",
     "encode_tracking_state",
-    "read_fsb",
 ]
 
 HEADER = struct.Struct("<HHI")
@@ -540,47 +536,3 @@ class FaceShiftDecoder:
                 eyes=self._eyes,
             )
         ]
-
-
-def read_fsb(path: str | os.PathLike) -> FrameBatch:
-    """Read a ``.fsb`` clip (the TCP stream stored verbatim: names, then tracking states).
-
-    Raises
-    ------
-    InputFileError
-        Missing file, a desynchronised stream, a bad message (with its byte offset), or no frames.
-    """
-    shown = os.fspath(path)
-    p = Path(path)
-    if not p.is_file():
-        raise InputFileError("no such file", file=shown)
-    stream, decoder, frames = MessageStream(), FaceShiftDecoder(), []
-    try:
-        items = stream.feed(p.read_bytes())
-    except DecodeError as e:
-        raise InputFileError(f"not a FaceShift stream: {e}", file=shown) from e
-    for i, item in enumerate(items):
-        if isinstance(item, DecodeError):
-            raise InputFileError(f"message {i + 1}: {item}", file=shown)
-        try:
-            frames += decoder.frames(item)
-        except DecodeError as e:
-            raise InputFileError(f"message {i + 1}: {e}", file=shown) from e
-    if stream.buffered:
-        raise InputFileError(f"ends inside a message ({stream.buffered} bytes left)", file=shown)
-    if not frames:
-        raise InputFileError("no tracking frames", file=shown)
-    if len({f.schema for f in frames}) > 1:
-        raise InputFileError("the channel set changes inside the clip", file=shown)
-    batch = frames_to_batch(frames)
-    t0 = batch.time[0]
-    return FrameBatch(
-        time=batch.time - t0,
-        weights=batch.weights,
-        schema=batch.schema,
-        tracked=batch.tracked,
-        head_rotation=batch.head_rotation,
-        head_translation=batch.head_translation,
-        eyes=batch.eyes,
-        source={"format": "faceshift-fsb", "file": shown},
-    )

@@ -1,16 +1,12 @@
-"""Epic Live Link Face: the UDP packet v6 (§5), the app's take CSV (§6), LLV ``.gesichter``
-recordings (§6.1) and the angle channels (specs/capture-protocols.md).
+"""Epic Live Link Face: the UDP packet v6 (§5) and the angle channels
+(specs/capture-protocols.md). The app's take CSV (§6) is :mod:`facecast.formats.llfcsv`, LLV
+``.gesichter`` recordings (§6.1) :mod:`facecast.formats.gesichter`.
 
 The packet codec is pure: :func:`decode_packet` / :func:`encode_packet` (big-endian);
 :class:`LiveLinkFaceDecoder` turns packets into frames. Robust rules (§5.6): every read is
 bounds-checked, version ≠ 6 and string lengths outside 0…1024 are rejected, the count must be at
 most 61 with exactly ``4·count`` value bytes, non-finite values are rejected, trailing bytes are
 rejected.
-
-The take CSV has ``Timecode``, a count column (``BlendShapeCount`` or ``BlendshapeCount``) and 61
-value columns whose order differs from the UDP packet: columns are always mapped by header name,
-case-insensitively. Frames come out in the ``livelinkface61`` schema (the 9 angle channels kept as
-received) with ``head_rotation`` and ``eyes`` filled from the angles.
 
 Angle conventions (undocumented by Epic; inferred, capture-protocols.md §11.5): the angles are
 radians; the head quaternion is ``R_y(yaw) · R_x(pitch) · R_z(roll)`` in the tracker frame
@@ -19,24 +15,16 @@ radians; the head quaternion is ``R_y(yaw) · R_x(pitch) · R_z(roll)`` in the t
 
 from __future__ import annotations
 
-import gzip
 import math
-import os
-import re
 import struct
-import zlib
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from facecast.channels import get_schema
-from facecast.errors import DecodeError, InputFileError
-from facecast.frames import FrameBatch
+from facecast.errors import DecodeError
 from facecast.quat import axis_angle, multiply, yaw_pitch_roll
 from facecast.sources.frame import Frame
-from facecast.sources.tabular import Table, check_row_lengths, numeric_columns, read_table
-from facecast.textfiles import write_atomic
 
 __all__ = [
     "LiveLinkFaceDecoder",
@@ -44,44 +32,10 @@ __all__ = [
     "angles_from_pose",
     "decode_packet",
     "encode_packet",
-    "frames_from_table",
-    "is_take_header",
     "pose_from_angles",
-    "read_gesichter",
-    "read_take_csv",
-    "timecode_seconds",
-    "write_gesichter",
 ]
 
 SCHEMA = "livelinkface61"
-COUNT_COLUMNS = ("blendshapecount",)
-_TIMECODE = re.compile(r"^\s*(\d+):(\d{1,2}):(\d{1,2})[:;](\d+)(\.\d+)?\s*$")
-
-
-def is_take_header(header: list[str]) -> bool:
-    """True for a Live Link Face take CSV header (``Timecode`` first, a count column)."""
-    low = [h.strip().lower() for h in header]
-    return bool(low) and low[0] == "timecode" and any(h in COUNT_COLUMNS for h in low)
-
-
-def timecode_seconds(code: str, fps: float = 60.0) -> float:
-    """``HH:MM:SS:FF[.fff]`` → seconds: ``(HH·60 + MM)·60 + SS + (FF + .fff) / fps``.
-
-    The ``.fff`` fraction is the sub-frame (capture-protocols.md §6), not milliseconds.
-
-    Raises
-    ------
-    ValueError
-        If ``code`` is not a timecode.
-    """
-    m = _TIMECODE.match(code)
-    if not m:
-        raise ValueError(code)
-    hh, mm, ss, ff = (int(m.group(i)) for i in range(1, 5))
-    sub = float(m.group(5)) if m.group(5) else 0.0
-    if mm > 59 or ss > 59 or ff >= fps:
-        raise ValueError(code)
-    return (hh * 60 + mm) * 60 + ss + (ff + sub) / fps
 
 
 def pose_from_angles(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -109,79 +63,10 @@ def pose_from_angles(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return head, np.degrees(v[:, cols])
 
 
-def read_take_csv(path: str | os.PathLike, *, fps: float = 60.0) -> FrameBatch:
-    """Read a Live Link Face take CSV into ``livelinkface61`` frames.
-
-    Accepts 61 or 52 value columns (missing channels read 0), either count-column spelling, any
-    column order; skips blank and short rows (a truncated last line). Time is relative to the
-    first row; the first timecode is kept in ``source["start_timecode"]``.
-
-    Raises
-    ------
-    InputFileError
-        Unknown columns, bad timecodes or cells, naming file, row and column.
-    """
-    return frames_from_table(read_table(path), fps)
-
-
-def frames_from_table(table: Table, fps: float = 60.0) -> FrameBatch:
-    """Frames from an already parsed take CSV table."""
-    table = check_row_lengths(table, skip_short=True)
-    schema = get_schema(SCHEMA)
-    by_lower = {c.lower(): c for c in schema.channels}
-    value_cols, targets = [], []
-    for j, name in enumerate(table.header):
-        low = name.lower()
-        if j == 0 or low in COUNT_COLUMNS:
-            continue
-        if low not in by_lower:
-            raise InputFileError(
-                "not a Live Link Face channel", file=table.path, row=1, column=name
-            )
-        value_cols.append(j)
-        targets.append(schema.index[by_lower[low]])
-    times = np.empty(len(table.rows))
-    for i, row in enumerate(table.rows):
-        try:
-            times[i] = timecode_seconds(row[0], fps)
-        except ValueError:
-            raise InputFileError(
-                f"{row[0].strip()!r} is not a timecode HH:MM:SS:FF[.fff]",
-                file=table.path,
-                row=table.line_numbers[i],
-                column=table.header[0],
-            ) from None
-    bad = np.flatnonzero(np.diff(times) < 0)
-    if bad.size:
-        raise InputFileError(
-            "timecode goes backwards",
-            file=table.path,
-            row=table.line_numbers[bad[0] + 1],
-            column=table.header[0],
-        )
-    values = np.zeros((len(table.rows), len(schema)))
-    values[:, targets] = numeric_columns(table, value_cols)
-    head, eyes = pose_from_angles(values)
-    return FrameBatch(
-        time=times - times[0],
-        weights=values,
-        schema=schema,
-        head_rotation=head,
-        eyes=eyes,
-        source={
-            "format": "livelinkface-csv",
-            "file": table.path,
-            "start_timecode": table.rows[0][0].strip(),
-            "timecode_fps": fps,
-        },
-    )
-
-
 # ---------------------------------------------------------------- UDP packet v6
 
 VERSION = 6
 MAX_STRING = 1024
-MAX_RECORDING = 1 << 30  # bytes of a .gesichter once unpacked
 VALUES = 61
 _I32 = struct.Struct(">i")
 _TIME = struct.Struct(">ifiiB")
@@ -333,46 +218,3 @@ class LiveLinkFaceDecoder:
                 },
             )
         ]
-
-
-def read_gesichter(path: str | os.PathLike) -> list[bytes]:
-    """The datagrams of an LLV ``.gesichter`` recording (gzip; u8 version, u32 BE count, then
-    length-prefixed datagrams).
-
-    Raises
-    ------
-    InputFileError
-        Not gzip, wrong version, truncated records or trailing bytes.
-    """
-    shown = os.fspath(path)
-    try:
-        with gzip.open(path, "rb") as f:
-            raw = f.read(MAX_RECORDING + 1)  # a gzip bomb is read no further than this
-    except FileNotFoundError:
-        raise InputFileError("no such file", file=shown) from None
-    except (OSError, EOFError, zlib.error) as e:
-        raise InputFileError(f"not a gzip .gesichter recording: {e}", file=shown) from e
-    if len(raw) > MAX_RECORDING:
-        raise InputFileError(f"more than {MAX_RECORDING} bytes once unpacked", file=shown)
-    if len(raw) < 5 or raw[0] != VERSION:
-        raise InputFileError("not a version-6 .gesichter recording", file=shown)
-    (count,) = struct.unpack_from(">I", raw, 1)
-    pos, out = 5, []
-    for i in range(count):
-        if len(raw) - pos < 4:
-            raise InputFileError(f"record {i + 1} of {count} is truncated", file=shown)
-        (n,) = struct.unpack_from(">I", raw, pos)
-        if len(raw) - pos - 4 < n:
-            raise InputFileError(f"record {i + 1} of {count} is truncated", file=shown)
-        out.append(raw[pos + 4 : pos + 4 + n])
-        pos += 4 + n
-    if pos != len(raw):
-        raise InputFileError(f"{len(raw) - pos} bytes after the last record", file=shown)
-    return out
-
-
-def write_gesichter(path: str | os.PathLike, packets: list[bytes]) -> Path:
-    """Write datagrams as an LLV ``.gesichter`` recording."""
-    body = b"".join(struct.pack(">I", len(p)) + p for p in packets)
-    header = bytes([VERSION]) + struct.pack(">I", len(packets))
-    return write_atomic(path, gzip.compress(header + body))

@@ -23,7 +23,9 @@ from facecast.archive import open_archive, read_json_member, read_npy
 from facecast.channels import get_schema
 from facecast.errors import FacecastError, TakeError
 from facecast.frames import FrameBatch
+from facecast.models import validate
 from facecast.takes.curveset import CURVE_ARRAYS, CurveSet
+from facecast.takes.layers import LayersMeta
 from facecast.textfiles import json_type, write_atomic
 
 __all__ = ["FORMAT", "Take", "load_take"]
@@ -155,6 +157,7 @@ def _header(z: zipfile.ZipFile, shown: str) -> dict:
         if not all(isinstance(n, str) for n in channels):
             raise TakeError("curve channels are not names", file=shown, column="curves.channels")
         json_type(c.setdefault("meta", {}), dict, shown, "curves.meta", TakeError)
+        validate(LayersMeta, c["meta"], shown, TakeError, prefix="curves.meta")
         _member_map(c.get("arrays"), CURVE_ARRAYS, shown, "curves.arrays")
     return h
 

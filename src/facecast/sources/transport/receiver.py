@@ -22,6 +22,7 @@ it.
 from __future__ import annotations
 
 import ipaddress
+import logging
 import math
 import socket
 import struct
@@ -33,6 +34,7 @@ from dataclasses import dataclass, field
 
 from facecast.checks import port as check_port
 from facecast.errors import DecodeError, FacecastError, StreamOutOfStep
+from facecast.log import RateLimited
 from facecast.sources.frame import Frame
 from facecast.sources.registry import SOURCES, SourceSpec
 from facecast.sources.transport.clock import StreamClock
@@ -45,6 +47,8 @@ MAX_CONNECTIONS = 4
 IDLE_TIMEOUT = 10.0  # seconds without a byte before a TCP server closes a connection
 _DECODER_COUNTERS = ("bad_messages", "unknown_count")
 _U32 = struct.Struct("I")
+_log = logging.getLogger(__name__)
+_per_packet = RateLimited(_log)  # a few lines a second per kind, whatever a sender does
 
 
 @dataclass
@@ -82,6 +86,7 @@ class Stats:
         with self._lock:
             self.decode_errors += 1
             self.last_error = reason[:300]
+        _per_packet.log(logging.WARNING, "decode", "packet rejected: %s", reason[:300])
 
     def note_frame(self, receive_time: float, source_time: float | None) -> None:
         self.frames += 1
@@ -287,6 +292,7 @@ class Receiver:
             s.settimeout(0.1)
             self._sock, self.port = s, s.getsockname()[1]
         self._spawn(target, self.spec.name)
+        _log.info("%s receiver on %s:%s (%s)", self.spec.name, self.host, self.port, t)
         return self
 
     def _spawn(self, target, name: str, *args) -> threading.Thread:
@@ -307,6 +313,7 @@ class Receiver:
     def _fail(self, reason: str) -> None:
         if not self._stop.is_set() and not self.stats.failed:
             self.stats.failed = reason[:300]
+            _log.error("%s receiver on port %s stopped: %s", self.spec.name, self.port, reason)
             self._stop.set()
 
     @property
@@ -353,6 +360,8 @@ class Receiver:
         if a is not None and any(a in net for net in self.allow):
             return True
         self.stats.count(rejected=1)
+        _per_packet.log(logging.INFO, "rejected", "%s is not allowed: its packets are dropped",
+                        address)  # fmt: skip
         return False
 
     def _follows(self, key: str | None) -> bool:
@@ -366,6 +375,8 @@ class Receiver:
             if key == self._followed:
                 return True
         self.stats.count(ignored=1)
+        _per_packet.log(logging.INFO, "ignored", "stream %r ignored (following %r)", key[:100],
+                        self._followed)  # fmt: skip
         return False
 
     def _push(self, frames: list[Frame], now: float) -> None:
@@ -380,6 +391,10 @@ class Receiver:
                     self.stats.drops += 1
                 self._buffer.append((now, f))
                 self.stats.note_frame(now, f.source_time)
+            if self._clock.fallbacks != self.stats.time_fallbacks:
+                n = self._clock.fallbacks
+                _per_packet.log(logging.INFO, "clock", "%s: time stamps unusable, arrival time "
+                                "used (%d so far)", self.spec.name, n)  # fmt: skip
             self.stats.time_fallbacks = self._clock.fallbacks
 
     def _decode(self, feed: _Feed, data: bytes, now: float) -> None:
@@ -402,6 +417,8 @@ class Receiver:
                 if errors:
                     self.stats.count(decode_errors=errors)
                     self.stats.last_error = str(getattr(feed.decoder, "last_error", ""))[:300]
+                    _per_packet.log(logging.WARNING, "decode", "message rejected: %s",
+                                    self.stats.last_error)  # fmt: skip
                 self.stats.count(
                     bad_messages=counts.get("bad_messages", 0),
                     unknown_names=counts.get("unknown_count", 0),
@@ -504,6 +521,7 @@ class Receiver:
                 self.stats.last_error = (
                     f"cannot connect to {self.host}:{self.port}: {e.strerror or e}"
                 )
+                _per_packet.log(logging.WARNING, "connect", "%s", self.stats.last_error)
                 self._stop.wait(self.reconnect_delay)
                 continue
             with conn:

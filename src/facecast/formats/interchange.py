@@ -11,8 +11,9 @@ import tempfile
 from pathlib import Path
 
 from facecast.errors import FacecastError, TakeError
+from facecast.formats.base import Format
 
-__all__ = ["SUFFIXES", "write_interchange"]
+__all__ = ["FORMATS", "SUFFIXES", "write_interchange"]
 
 SUFFIXES = (".fbx", ".usd", ".usdc", ".usda")
 
@@ -30,3 +31,19 @@ def write_interchange(take, path: str | os.PathLike, assets: str | None = None) 
         src = take.save(Path(tmp) / "take.fctake")
         run_job({"take": str(src), "export": str(path), "assets": assets})
     return path
+
+
+FORMATS = (
+    Format(
+        "fbx",
+        (".fbx",),
+        "FBX (Blender's exporter): character, shape keys, face board, animation",
+        write=write_interchange,
+    ),
+    Format(
+        "usd",
+        (".usd", ".usdc", ".usda"),
+        "USD (Blender's exporter; .usdc binary, .usda text): UsdSkel blend shapes, time codes",
+        write=write_interchange,
+    ),
+)

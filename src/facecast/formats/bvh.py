@@ -11,10 +11,11 @@ from pathlib import Path
 import numpy as np
 
 from facecast.errors import FacecastError, TakeError
+from facecast.formats.base import Format
 from facecast.takes import Take
 from facecast.textfiles import write_atomic
 
-__all__ = ["write_bvh"]
+__all__ = ["FORMATS", "write_bvh"]
 
 JAW_OPEN_DEG = 20.0
 
@@ -85,3 +86,6 @@ def write_bvh(take: Take, path: str | os.PathLike, fps: float | None = None) -> 
     motion = np.concatenate([head, jaw, *eyes], axis=1)
     lines += [" ".join(f"{v:.4f}" for v in row) for row in motion]
     return write_atomic(path, "\n".join(lines) + "\n")
+
+
+FORMATS = (Format("bvh", (".bvh",), "BVH motion of head, jaw and eyes", write=write_bvh),)

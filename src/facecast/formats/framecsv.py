@@ -1,4 +1,5 @@
-"""The generic frame CSV: ``time`` (seconds), optional ``tracked`` (0/1), then channel columns.
+"""The generic frame CSV, read and written: ``time`` (seconds), optional ``tracked`` (0/1), then
+channel columns.
 
 Channel columns are named exactly as in one known schema (``facecast.channels``), in any order;
 the schema is detected from the names and channels without a column read 0. Optional pose
@@ -11,17 +12,19 @@ fill ``head_rotation`` and ``eyes`` unless pose columns are given.
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 import numpy as np
 
 from facecast.channels import detect_schema, get_schema, schema_ids
+from facecast.csvtable import Table, check_row_lengths, numeric_columns, read_table, write_csv_table
 from facecast.errors import InputFileError, SchemaError
+from facecast.formats.base import Format
 from facecast.frames import FrameBatch
 from facecast.sources.livelinkface import SCHEMA as LLF_SCHEMA
 from facecast.sources.livelinkface import pose_from_angles
-from facecast.sources.tabular import Table, check_row_lengths, numeric_columns, read_table
 
-__all__ = ["POSE_COLUMNS", "read_generic_csv"]
+__all__ = ["FORMATS", "POSE_COLUMNS", "frames_from_table", "read_generic_csv", "write_frames_csv"]
 
 #: Optional pose column groups: FrameBatch field → its columns, in order.
 POSE_COLUMNS = {
@@ -127,3 +130,32 @@ def frames_from_table(table: Table) -> FrameBatch:
         **pose,
         source={"format": "generic-csv", "file": table.path},
     )
+
+
+def write_frames_csv(batch: FrameBatch, path: str | os.PathLike) -> Path:
+    """Write ``batch`` in the generic frame CSV format (with its pose columns), atomically."""
+    table = np.column_stack(
+        [
+            batch.time,
+            batch.tracked,
+            batch.weights.astype(np.float64),
+            batch.head_rotation,
+            batch.head_translation,
+            batch.eyes,
+        ]
+    )
+    pose = [c for cols in POSE_COLUMNS.values() for c in cols]
+    fmt = ["%.6f", "%d"] + ["%.9g"] * (len(batch.channels) + len(pose))
+    return write_csv_table(path, ["time", "tracked", *batch.channels, *pose], table, fmt)
+
+
+FORMATS = (
+    Format(
+        "generic-csv",
+        (".csv",),
+        "frame CSV: time, tracked, the channels of one schema, optional pose columns",
+        recognises=lambda header: True,  # the fallback for any CSV no other format claims
+        read_table=frames_from_table,
+        writes="frames (record --csv, the demo's performance)",
+    ),
+)

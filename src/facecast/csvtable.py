@@ -1,19 +1,23 @@
-"""Shared parsing of comma-separated frame files: header, rows and numeric cells.
+"""Comma-separated tables, read and written: the header, rows and numeric cells every CSV format
+(frame files, rig channels, survey tables) shares.
 
-Every error names the file, the 1-based row and the column, so a user can find the cell.
+Every read error names the file, the 1-based row and the column, so a user can find the cell;
+a write goes through a temporary file renamed into place, so nothing half-written is left.
 """
 
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from facecast.errors import InputFileError
-from facecast.textfiles import csv_rows, read_text
+from facecast.textfiles import csv_rows, read_text, replacing
 
-__all__ = ["Table", "check_row_lengths", "numeric_columns", "read_table"]
+__all__ = ["Table", "check_row_lengths", "numeric_columns", "read_table", "write_csv_table"]
 
 
 @dataclass(frozen=True)
@@ -121,3 +125,28 @@ def numeric_columns(table: Table, columns: list[int]) -> np.ndarray:
             column=table.header[columns[j]],
         )
     return values
+
+
+def write_csv_table(
+    path: str | os.PathLike, columns: Sequence[str], table: np.ndarray, fmt: Sequence[str]
+) -> Path:
+    """Write a header row and ``table`` to ``path`` through a temporary file renamed into place.
+
+    Parameters
+    ----------
+    path : path
+        Destination; its folder must exist.
+    columns : sequence of str
+        Header cells, one per column of ``table``.
+    table : (N, len(columns)) float64
+    fmt : sequence of str
+        printf-style format per column.
+
+    Raises
+    ------
+    FacecastError
+        The folder does not exist or cannot be written; the destination is left untouched.
+    """
+    with replacing(path) as tmp, open(tmp, "w", encoding="utf-8", newline="\n") as fh:
+        np.savetxt(fh, table, delimiter=",", fmt=list(fmt), header=",".join(columns), comments="")
+    return Path(path)

@@ -7,10 +7,11 @@ from pathlib import Path
 
 import numpy as np
 
-from facecast.export.tablecsv import write_csv_table
+from facecast.csvtable import write_csv_table
+from facecast.formats.base import Format
 from facecast.retarget.engine import RigFrames
 
-__all__ = ["write_rig_csv"]
+__all__ = ["FORMATS", "write_rig_csv"]
 
 
 def write_rig_csv(frames: RigFrames, path: str | os.PathLike) -> Path:
@@ -25,3 +26,13 @@ def write_rig_csv(frames: RigFrames, path: str | os.PathLike) -> Path:
     table[:, 2:] = frames.values
     fmt = ["%.6f", "%d"] + ["%.9g"] * len(frames.channels)
     return write_csv_table(path, ["time", "tracked", *frames.channels], table, fmt)
+
+
+FORMATS = (
+    Format(
+        "rig-csv",
+        (".csv",),
+        "rig channel values: time, tracked, one column per rig channel",
+        writes="rig channels (facecast retarget)",
+    ),
+)

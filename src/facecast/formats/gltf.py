@@ -34,11 +34,12 @@ import numpy as np
 
 from facecast.character.model import FaceModel
 from facecast.errors import FacecastError, TakeError
+from facecast.formats.base import Format
 from facecast.rig import load_rig
 from facecast.takes import Take
 from facecast.textfiles import write_atomic
 
-__all__ = ["write_glb"]
+__all__ = ["FORMATS", "write_glb"]
 
 FLOAT, UINT, USHORT = 5126, 5125, 5123
 ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER = 34962, 34963
@@ -296,3 +297,13 @@ def write_glb(
         "accessors": buf.accessors,
     }
     return write_atomic(path, _glb_bytes(gltf, buf))
+
+
+FORMATS = (
+    Format(
+        "gltf-binary",
+        (".glb",),
+        "glTF 2.0 binary: the face (normals, colours, materials, every shape), skinned neck, eyes",
+        write=write_glb,
+    ),
+)

@@ -9,10 +9,11 @@ import os
 from pathlib import Path
 
 from facecast.errors import FacecastError, TakeError
+from facecast.formats.base import Format
 from facecast.takes import Take
 from facecast.textfiles import write_atomic
 
-__all__ = ["write_json"]
+__all__ = ["FORMATS", "write_json"]
 
 
 def write_json(take: Take, path: str | os.PathLike, raw: bool = False) -> Path:
@@ -44,3 +45,6 @@ def write_json(take: Take, path: str | os.PathLike, raw: bool = False) -> Path:
             "eyes": f.eyes.tolist(),
         }
     return write_atomic(path, json.dumps(data))
+
+
+FORMATS = (Format("json", (".json",), "JSON: metadata and rig curves", write=write_json),)

@@ -8,10 +8,11 @@ from pathlib import Path
 
 import numpy as np
 
-from facecast.export.tablecsv import write_csv_table
+from facecast.csvtable import write_csv_table
+from facecast.formats.base import Format
 from facecast.takes import Take
 
-__all__ = ["RAW_COLUMNS", "write_raw_csv"]
+__all__ = ["FORMATS", "RAW_COLUMNS", "write_raw_csv"]
 
 RAW_COLUMNS = (
     "time", "tracked", "head_qw", "head_qx", "head_qy", "head_qz",
@@ -27,3 +28,13 @@ def write_raw_csv(take: Take, path: str | os.PathLike) -> Path:
     )
     fmt = ["%.6f", "%d"] + ["%.9g"] * (8 + len(f.channels))
     return write_csv_table(path, [*RAW_COLUMNS, *f.channels], table, fmt)
+
+
+FORMATS = (
+    Format(
+        "raw-csv",
+        (".csv",),
+        "the raw stream as CSV: time, tracked, head and eye pose, the source schema's channels",
+        writes="a take's raw frames (export --raw)",
+    ),
+)
