@@ -84,7 +84,7 @@ docs: $(STAMP) blender-env
 	$(PY) tools/docs_images.py
 
 test: lint chromium blender-env node-tools addon
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n 2 --dist loadgroup
 
 bench: $(STAMP) blender-env
 	$(PY) benchmarks/retarget.py

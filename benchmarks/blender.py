@@ -9,6 +9,10 @@ lower bound), next to the bulk path on the same minute. Render: frames/s at 640�
 character with a take, for Workbench, EEVEE and Cycles (16 samples, CPU), the first frame
 (shader compilation) not timed.
 
+Both sides are checked: the bulk action evaluates to the values it was given (20 frames, 10
+channels) and equals the keyframe_insert action at 30 frames of every channel; each is timed once
+(one pass is minutes for keyframe_insert). A render run must report every frame it was asked.
+
 Targets (issue 6): 10 minutes at 60 fps into the action ≤ 3 s, ≥ 50× faster than keyframe_insert.
 Usage: ``python benchmarks/blender.py [--write-readme] [--render-frames N]``.
 """
@@ -47,6 +51,7 @@ def render_speed(python: Path, take: Path, engine: str, frames: int) -> float:
     if not last.startswith("{"):
         raise SystemExit(f"render {engine} failed: {last}")
     r = json.loads(last)
+    assert r["render_frames"] == frames, r  # every frame asked was rendered
     return r["render_frames"] / r["render_s"]
 
 
@@ -75,6 +80,11 @@ def main() -> None:
                 continue
             long = bulk(python, 10, 0)
             minute = bulk(python, 1, 3600)
+            # the bulk path holds the values it was given, and keyframe_insert made the same curves
+            assert long["check_max_diff"] < 1e-5 and minute["check_max_diff"] < 1e-5, minute
+            assert minute["agree_max_diff"] < 1e-5, minute
+            assert minute["insert_keys"] == 3600 * minute["channels"], minute
+            assert long["keys"] == long["frames"] * long["channels"], long
             per_key = minute["insert_s"] / minute["insert_keys"]
             same = minute["insert_s"] / minute["bulk_s"]
             lower = per_key * long["keys"] / long["bulk_s"]

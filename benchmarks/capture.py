@@ -8,6 +8,9 @@
   it over loopback UDP at 60 and 1,000 frames/s; the latency is the time until the frame is
   available from the receiver's buffer (drained every 0.2 ms), p50 and p99.
 
+Before timing, each decoder's frames are checked against the baseline's reading of the same
+packets (the same blendshape values, bit for bit); both sides are timed best of 3.
+
 Targets (issue 3): ≥ 100,000 frames/s decode for FaceShift and Live Link Face; p99 ≤ 2 ms at
 1,000 frames/s. Usage: ``python benchmarks/capture.py [--write-readme]``.
 """
@@ -32,7 +35,7 @@ from facecast.sources.registry import FaceShiftDatagramDecoder
 from facecast.sources.transport import Receiver
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from common import write_readme_block
+from common import best, write_readme_block
 
 
 def packets(n: int):
@@ -54,35 +57,71 @@ def packets(n: int):
     }
 
 
-def baseline(name: str, data: list[bytes], fmt: str | None) -> float:
-    """Frames/s of a check-free single struct.unpack per packet."""
+def _baseline_format(name: str, data: list[bytes], fmt: str | None) -> str | None:
     if name == "livelinkface":
         n1 = struct.unpack_from(">i", data[0], 1)[0]
         n2 = struct.unpack_from(">i", data[0], 5 + n1)[0]
-        fmt = f">Bi{n1}si{n2}sifiiB61f"
-    elif name == "vmc":  # python-osc's own parser (OSC messages only, no frames)
+        return f">Bi{n1}si{n2}sifiiB61f"
+    return fmt
+
+
+def baseline_values(name: str, packet: bytes, fmt: str | None) -> np.ndarray:
+    """The blendshape values the baseline reads from one packet (to check both sides agree)."""
+    if name == "vmc":
         from pythonosc.osc_packet import OscPacket
 
-        t = time.perf_counter()
-        for p in data:
-            _ = OscPacket(p).messages
-        return len(data) / (time.perf_counter() - t)
-    s = struct.Struct(fmt)
-    t = time.perf_counter()
-    for p in data:
-        s.unpack_from(p, 0)
-    return len(data) / (time.perf_counter() - t)
+        blend = [m.message.params[1] for m in OscPacket(packet).messages
+                 if m.message.address == "/VMC/Ext/Blend/Val"]  # fmt: skip
+        return np.array(blend, dtype=np.float32)
+    v = struct.unpack_from(fmt, packet, 0)
+    if name == "faceshift":  # header 4, info block 5, pose block 10, blend block 3 + count
+        return np.array(v[23:74], dtype=np.float32)
+    if name == "livelinkface":
+        return np.array(v[-61:], dtype=np.float32)
+    return np.array(v[-14:], dtype=np.float32)  # openseeface: the 14 features
+
+
+def facecast_values(name: str, frame) -> np.ndarray:
+    w = np.asarray(frame.weights, dtype=np.float32)
+    return w[2:] if name == "openseeface" else w
+
+
+def baseline(name: str, data: list[bytes], fmt: str | None) -> float:
+    """Frames/s of a check-free single struct.unpack per packet (VMC: python-osc's parser),
+    best of 3 runs as :func:`decode_rate` is."""
+    if name == "vmc":  # python-osc's own parser (OSC messages only, no frames)
+        from pythonosc.osc_packet import OscPacket
+
+        def run():
+            for p in data:
+                _ = OscPacket(p).messages
+    else:
+        unpack = struct.Struct(_baseline_format(name, data, fmt)).unpack_from
+
+        def run():
+            for p in data:
+                unpack(p, 0)
+
+    return len(data) / best(run)
 
 
 def decode_rate(data: list[bytes], factory) -> float:
     dec = factory()
-    best = 0.0
-    for _ in range(3):
-        t = time.perf_counter()
+
+    def run():
         for p in data:
             dec.frames(p)
-        best = max(best, len(data) / (time.perf_counter() - t))
-    return best
+
+    return len(data) / best(run)
+
+
+def check_agree(name: str, data: list[bytes], factory, fmt: str | None) -> None:
+    """facecast's frames carry the values the baseline reads, packet by packet (first 200)."""
+    dec, fmt = factory(), _baseline_format(name, data, fmt)
+    for p in data[:200]:
+        (frame,) = dec.frames(p)
+        ours, theirs = facecast_values(name, frame), baseline_values(name, p, fmt)
+        assert ours.shape == theirs.shape and np.array_equal(ours, theirs), name
 
 
 SENDER = """
@@ -125,6 +164,7 @@ def main() -> None:
     )
     lines = [head, "|---|---|---|---|---|"]
     for name, (data, factory, fmt) in packets(args.packets).items():
+        check_agree(name, data, factory, fmt)
         rate = decode_rate(data, factory)
         base = baseline(name, data, fmt)
         target = "≥ 100,000" if name in ("faceshift", "livelinkface") else "—"

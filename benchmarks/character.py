@@ -7,6 +7,10 @@
 - solve: seconds for ``solve_geometric`` over the full ARKit set (bounded least squares per shape),
   against one unconstrained ``numpy.linalg.lstsq`` of all shapes at once on the same design matrix.
 
+Both sides are checked before the figures are written: the three evaluations agree to 0.1 mm,
+and the unconstrained fit's residual is at most the bounded solve's for every shape (it is the
+optimum of the same problem without bounds or ridge). Every side is timed with ``best``.
+
 Targets (issue 4): evaluation ≥ 2,000 frames/s; solve ≤ 60 s. Usage:
 ``python benchmarks/character.py [--write-readme]``.
 """
@@ -15,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -41,26 +44,45 @@ def main() -> None:
     rng = np.random.default_rng(0)
     w = rng.random((args.frames, len(model.shape_names))).astype(np.float32)
     csr = sp.csr_matrix(model.deltas)
+    small = w[:200]
+
+    def loop():
+        out = np.repeat(model.base.reshape(1, -1), len(small), axis=0)
+        for s in range(len(model.shape_names)):
+            out += small[:, s : s + 1] * model.deltas[s]
+        return out
+
     with threadpool_limits(1):
+        # the three sides agree before any is timed
+        dense = model.evaluate(w).reshape(len(w), -1)
+        sparse = (csr.T @ w.T).T + model.base.reshape(1, -1)
+        gap = max(float(np.abs(dense - sparse).max()), float(np.abs(dense[:200] - loop()).max()))
+        assert gap < 1e-4, f"the evaluations disagree by {gap} m"
         dense_t = best(lambda: model.evaluate(w))
         sparse_t = best(lambda: (csr.T @ w.T).T + model.base.reshape(1, -1))
-        small = w[:200]
-
-        def loop():
-            out = np.repeat(model.base.reshape(1, -1), len(small), axis=0)
-            for s in range(len(model.shape_names)):
-                out += small[:, s : s + 1] * model.deltas[s]
-            return out
-
         loop_t = best(loop) * len(w) / len(small)
-        t = time.perf_counter()
-        solve_geometric(model)
-        solve_t = time.perf_counter() - t
+        solved = {}
+        solve_t = best(lambda: solved.update(m=solve_geometric(model)), 1)
         rig = load_rig("mhx-panel")
         pos, neg = DriverMatrix.build(rig, model.shape_names).linear_parts()
         nc = rig.n_control_channels
         design = (np.concatenate([pos[:nc], neg[:nc]]) @ model.deltas).T
-        lstsq_t = best(lambda: np.linalg.lstsq(design, model.deltas[:52].T, rcond=None), 1)
+        target = model.deltas[:52].T
+        lstsq = {}
+        lstsq_t = best(lambda: lstsq.update(x=np.linalg.lstsq(design, target, rcond=None)[0]), 1)
+    # same problem: the unconstrained optimum fits each shape at least as well as the bounded,
+    # ridged solve does (its rows read back as control values, split into + and − parts)
+    u = np.zeros((nc, 52))
+    col = {n: j for j, n in enumerate(model.shape_names[:52])}
+    for e in solved["m"].entries:
+        for a, v in zip("xyz", e.offset, strict=True):
+            ch = f"{e.control}.{a}"
+            if e.source in col and ch in rig.index and rig.index[ch] < nc:
+                u[rig.index[ch], col[e.source]] += v
+    fit = design @ np.concatenate([np.maximum(u, 0), np.maximum(-u, 0)])
+    r_bounded = np.linalg.norm(fit - target, axis=0)
+    r_lstsq = np.linalg.norm(design @ lstsq["x"] - target, axis=0)
+    assert (r_lstsq <= r_bounded + 1e-9).all(), "lstsq is not a lower bound: not the same problem"
     fps = args.frames / dense_t
     lines = [
         "| measurement | result | baseline (same run) | ratio | target |",
@@ -70,7 +92,9 @@ def main() -> None:
         f"{args.frames / loop_t:,.0f} frames/s | "
         f"{sparse_t / dense_t:.1f}× / {loop_t / dense_t:.1f}× | ≥ 2,000 frames/s |",
         f"| mapping solve, full ARKit set (50 bounded least squares) | {solve_t:.2f} s | "
-        f"one unconstrained lstsq {lstsq_t:.3f} s | {solve_t / lstsq_t:.0f}× | ≤ 60 s |",
+        f"one unconstrained lstsq {lstsq_t:.3f} s (its fit, a lower bound, "
+        f"{float(r_lstsq.sum() / r_bounded.sum()):.2f}× the residual) | {solve_t / lstsq_t:.0f}× "
+        "| ≤ 60 s |",
     ]
     table = [
         "",

@@ -118,7 +118,7 @@ def main() -> dict[str, float]:
             controllers,
             free,
         )
-        base_t = best(lambda: addon_baseline(*py_args), 2)
+        base_t = best(lambda: addon_baseline(*py_args), 3)  # timed as the vectorised side is
         base_fps = len(sample) / base_t
         ref = np.array(addon_baseline(*py_args), dtype=np.float64)
         got = Retargeter(mapping, rig).process(sample).values

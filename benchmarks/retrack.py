@@ -4,7 +4,8 @@ Speed, on one core (the process pinned with ``sched_setaffinity`` before MediaPi
 threads): frames/s of :func:`facecast.sources.mediapipe.read_video` on a rendered take at 320×240
 and 640×480 (the tracker created and the video opened inside the timing; the one-off imports
 before it), against the tracker alone on the same frames already decoded (the baseline, same
-run), and OpenCV's decoding alone. Target (issue 11): ≥ 60 frames/s at 640×480 on one core.
+run; both must see the same weights, mean difference below 0.01), and OpenCV's decoding alone.
+Each is one timed pass over the same video. Target (issue 11): ≥ 60 frames/s at 640×480 on one core.
 
 Reading: two takes — the demo performance (the six EMFACS emotions, 409 frames at 30 fps) and a
 held-out one nothing was tuned on (``facecast.demo.performance.held_out``: another order, 80 %
@@ -67,12 +68,18 @@ def speed(video: Path) -> dict:
         frames.append(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB))
     decode = len(frames) / (time.perf_counter() - t)
     cap.release()
+    import numpy as np
+
+    seen = []
     with Tracker() as tracker:
-        tracker.track(frames[0], 0)  # first frame: graph warm-up, not timed
+        seen.append(tracker.track(frames[0], 0)[0])  # first frame: graph warm-up, not timed
         t = time.perf_counter()
         for i, rgb in enumerate(frames[1:], start=1):
-            tracker.track(rgb, round(i * 1000 / 30))
+            seen.append(tracker.track(rgb, round(i * 1000 / 30))[0])
         alone = (len(frames) - 1) / (time.perf_counter() - t)
+    # both sides saw the same faces: the same frames, the same weights (to the tracker's noise)
+    gap = float(np.abs(np.array(seen) - batch.weights[: len(seen)]).mean())
+    assert len(seen) == len(batch) and gap < 0.01, f"{len(seen)} vs {len(batch)} frames, {gap}"
     return {"frames": len(batch), "full": full, "tracker": alone, "decode": decode}
 
 

@@ -17,7 +17,14 @@ import numpy as np
 from facecast.errors import InputFileError
 from facecast.textfiles import csv_rows, read_text, replacing
 
-__all__ = ["Table", "check_row_lengths", "numeric_columns", "read_table", "write_csv_table"]
+__all__ = [
+    "Table",
+    "check_never_backwards",
+    "check_row_lengths",
+    "numeric_columns",
+    "read_table",
+    "write_csv_table",
+]
 
 
 @dataclass(frozen=True)
@@ -125,6 +132,15 @@ def numeric_columns(table: Table, columns: list[int]) -> np.ndarray:
             column=table.header[columns[j]],
         )
     return values
+
+
+def check_never_backwards(table: Table, times: np.ndarray, column: str, what: str) -> None:
+    """``times`` (one per data row) never decrease, else an error naming the first row where
+    ``what`` goes backwards."""
+    bad = np.flatnonzero(np.diff(times) < 0)
+    if bad.size:
+        raise InputFileError(f"{what} goes backwards", file=table.path,
+                             row=table.line_numbers[bad[0] + 1], column=column)  # fmt: skip
 
 
 def write_csv_table(

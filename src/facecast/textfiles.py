@@ -9,6 +9,7 @@ import json
 import os
 from collections.abc import Iterator
 from contextlib import contextmanager
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -59,6 +60,30 @@ def read_json(
 ) -> Any:
     """The file parsed as JSON; errors as :func:`read_text`, plus invalid JSON."""
     return parse_json(read_text(path, error, missing), os.fspath(path), error)
+
+
+def builtin_ids(package: str, folder: str) -> tuple[str, ...]:
+    """The ids of the JSON files shipped in ``package``'s ``folder`` (rigs, mapping presets)."""
+    files = resources.files(package).joinpath(folder)
+    return tuple(sorted(p.name[:-5] for p in files.iterdir() if p.name.endswith(".json")))
+
+
+def builtin_or_file(
+    name: str | os.PathLike,
+    package: str,
+    folder: str,
+    what: str,
+    error: type[FacecastError],
+    listed: str = "built-in",
+) -> tuple[Any, str]:
+    """``(parsed JSON, how errors name it)`` of a shipped file by id (``"paper"`` → the
+    ``paper.json`` in ``package/folder``) or of a file by path; a missing file lists the ids."""
+    text = os.fspath(name)
+    ids = builtin_ids(package, folder)
+    if text in ids:
+        raw = resources.files(package).joinpath(folder, f"{text}.json").read_text("utf-8")
+        return json.loads(raw), f"{text} (built-in {what})"
+    return read_json(text, error, f"no such {what} ({listed}: {', '.join(ids)})"), text
 
 
 def parse_json(text: str | bytes, shown: str, error: type[FacecastError] = InputFileError) -> Any:

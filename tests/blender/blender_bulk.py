@@ -2,7 +2,8 @@
 extension's recording path), and optionally the same channels with per-frame keyframe_insert.
 
 Input JSON: {"minutes": 10, "fps": 60, "insert_frames": 0}.
-Output JSON: {"frames", "channels", "bulk_s", "keys", "check_max_diff", "insert_s", "insert_keys"}.
+Output JSON: {"frames", "channels", "bulk_s", "keys", "check_max_diff", "insert_s", "insert_keys",
+"agree_max_diff"} (the bulk and the keyframe_insert curves compared at 30 frames).
 """
 
 import json
@@ -72,5 +73,13 @@ if m:
                 arm2.keyframe_insert(tg.data_path, index=tg.index, frame=f)
     out["insert_s"] = time.perf_counter() - t
     out["insert_frames"] = m
-    out["insert_keys"] = sum(len(fc.keyframe_points) for fc in bridge.fcurves_for(arm2))
+    inserted = {(fc.data_path, fc.array_index): fc for fc in bridge.fcurves_for(arm2)}
+    out["insert_keys"] = sum(len(fc.keyframe_points) for fc in inserted.values())
+    # both sides made the same animation: every channel, at frames inside the keyed minute
+    frames = [float(f) for f in rng.integers(0, m, 30)]
+    agree = 0.0
+    for fc in fcurves:
+        other = inserted[(fc.data_path, fc.array_index)]
+        agree = max(agree, max(abs(fc.evaluate(f) - other.evaluate(f)) for f in frames))
+    out["agree_max_diff"] = agree
 print(json.dumps(out))

@@ -11,6 +11,9 @@ from facecast.demo.run import stream_and_record
 from facecast.pipeline import bake_take, simplify_take
 from facecast.takes import load_take
 
+# its module fixtures are costly (Blender runs): one xdist worker runs the whole file (make test)
+pytestmark = pytest.mark.xdist_group("blender-character")
+
 
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory):

@@ -6,9 +6,10 @@ import subprocess
 import numpy as np
 import pytest
 
+from facecast.anim.ops import sampled_table
 from facecast.demo.performance import six_emotions
 from facecast.pipeline import bake_take
-from facecast.takes import Take
+from facecast.takes import Take, load_take
 from tests.blender.conftest import require_assets, run_code
 
 
@@ -18,6 +19,18 @@ def short_take(tmp_path_factory):
     path = tmp_path_factory.mktemp("cli") / "short.fctake"
     batch, _ = six_emotions(onset=0.1, apex=0.1, offset=0.1, gap=0.1)
     Take.from_frames(batch).save(path)
+    bake_take(path, 30.0, "paper")
+    return path
+
+
+@pytest.fixture(scope="module")
+def tiny_take(tmp_path_factory):
+    """21 frames at 30 fps (a render costs about 0.2 s a frame whatever its size): for the tests
+    of what a render writes, not of how the face looks."""
+    require_assets()
+    path = tmp_path_factory.mktemp("cli") / "tiny.fctake"
+    batch, _ = six_emotions(onset=0.1, apex=0.1, offset=0.1, gap=0.1)
+    Take.from_frames(batch.select(slice(0, 41))).save(path)
     bake_take(path, 30.0, "paper")
     return path
 
@@ -55,15 +68,29 @@ def test_blend_writes_a_scene_that_reopens_with_the_take(blender, short_take, tm
     assert info["strips"] == 1 and info["fps"] == 30 and info["end"] > 60
 
 
-def test_render_writes_an_mp4(blender, short_take, tmp_path):
+def test_render_take_writes_the_blend_in_the_same_run(blender, tiny_take, tmp_path, monkeypatch):
+    """The demo's Blender step: facecast.app.render_take with ``blend`` renders the video and
+    saves the scene in one Blender run."""
+    from facecast.app import render_take
+
+    monkeypatch.setenv("FACECAST_BLENDER_PYTHON", str(blender.python))
+    r = render_take(tiny_take, tmp_path / "t.mp4", size=(96, 72), blend=tmp_path / "t.blend")
+    assert (tmp_path / "t.mp4").read_bytes()[4:8] == b"ftyp"
+    blend = tmp_path / "t.blend"
+    assert blend.stat().st_size > 100_000 and r["blend"] == str(blend)
+    # every frame of the take's curves, as the core samples them
+    assert r["frames"] == len(sampled_table(load_take(tiny_take))[1])
+
+
+def test_render_writes_an_mp4(blender, tiny_take, tmp_path):
     out = tmp_path / "take.mp4"
-    proc = _cli(blender, "render", str(short_take), "-o", str(out), "--size", "96x72")
+    proc = _cli(blender, "render", str(tiny_take), "-o", str(out), "--size", "96x72")
     assert proc.returncode == 0, proc.stderr
     assert out.read_bytes()[4:8] == b"ftyp"  # an MP4 container
     assert "frames/s" in proc.stderr
     # beside the performer's video (here: the first render): twice as wide, same height
     side = tmp_path / "side.mp4"
-    proc = _cli(blender, "render", str(short_take), "-o", str(side), "--size", "96x72",
+    proc = _cli(blender, "render", str(tiny_take), "-o", str(side), "--size", "96x72",
                 "--side-video", str(out))  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     assert _size(blender, side) == [192, 72] and _size(blender, out) == [96, 72]
@@ -145,16 +172,16 @@ def test_the_scene_has_painted_skin_brows_and_eyes(blender, short_take, tmp_path
         np.testing.assert_allclose(np.reshape(got["colours"], (-1, 4)), colours, atol=1e-6)
 
 
-def test_render_writes_a_png_sequence_with_progress(blender, short_take, tmp_path):
+def test_render_writes_a_png_sequence_with_progress(blender, tiny_take, tmp_path):
     """A folder as output: one PNG per frame, replaced as a whole on a second render; the job
     reports each frame as it goes (the CLI's progress bar and time left)."""
     from facecast.blenderjob import run_job
     from facecast.takes import load_take
 
     frames = tmp_path / "frames"
-    proc = _cli(blender, "render", str(short_take), "-o", str(frames), "--size", "64x48")
+    proc = _cli(blender, "render", str(tiny_take), "-o", str(frames), "--size", "64x48")
     assert proc.returncode == 0, proc.stderr
-    curves = load_take(short_take).curves
+    curves = load_take(tiny_take).curves
     last = int(curves.x.max())
     names = sorted(p.name for p in frames.iterdir())
     assert names == [f"frame_{i:06d}.png" for i in range(last + 1)]
@@ -165,7 +192,7 @@ def test_render_writes_a_png_sequence_with_progress(blender, short_take, tmp_pat
 
     os.environ["FACECAST_BLENDER_PYTHON"] = str(blender.python)
     try:
-        r = run_job({"take": str(short_take), "frames_dir": str(frames), "size": [32, 24]},
+        r = run_job({"take": str(tiny_take), "frames_dir": str(frames), "size": [32, 24]},
                     progress=lambda done, total: seen.append((done, total)))  # fmt: skip
     finally:
         del os.environ["FACECAST_BLENDER_PYTHON"]
@@ -176,7 +203,7 @@ def test_render_writes_a_png_sequence_with_progress(blender, short_take, tmp_pat
     other = tmp_path / "mine"
     other.mkdir()
     (other / "notes.txt").write_text("keep me")
-    proc = _cli(blender, "render", str(short_take), "-o", str(other), "--size", "32x24")
+    proc = _cli(blender, "render", str(tiny_take), "-o", str(other), "--size", "32x24")
     assert proc.returncode == 1 and "not an earlier frame sequence" in proc.stderr
     assert [p.name for p in other.iterdir()] == ["notes.txt"]
 

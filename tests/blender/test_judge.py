@@ -17,6 +17,9 @@ from facecast.retarget.mapping import DEFAULT_MAPPING
 from facecast.takes import Take
 from tests.blender.conftest import VERSIONS, require_assets, run_code
 
+# its module fixtures render and re-track: one xdist worker runs the whole file (make test)
+pytestmark = pytest.mark.xdist_group("judge")
+
 FPS = 15.0
 
 

@@ -3,6 +3,9 @@ from building the character to a rendered video, with a real tracker stream on l
 
 import pytest
 
+# its module fixtures are costly (Blender runs): one xdist worker runs the whole file (make test)
+pytestmark = pytest.mark.xdist_group("blender-operators")
+
 
 @pytest.fixture(scope="module")
 def assets():

@@ -184,8 +184,9 @@ def test_mapping_show_bad_file(tmp_path):
 
 
 def test_demo_writes_outputs_and_prints_the_emotions(tmp_path):
-    # the judge's half (a second render, two re-trackings) is tests/blender/test_judge.py's
-    r = run("demo", "--no-judge", "--out", tmp_path / "demo")
+    # the Blender half (the .blend and the render in one Blender run, the judge) is tested in
+    # tests/blender: test_cli_blender.py (app.render_take with blend=) and test_judge.py
+    r = run("demo", "--no-blender", "--out", tmp_path / "demo")
     assert r.returncode == 0, r.stderr
     for emotion in ("happiness", "anger", "disgust", "surprise", "fear", "sadness"):
         assert emotion in r.stdout
@@ -193,10 +194,5 @@ def test_demo_writes_outputs_and_prints_the_emotions(tmp_path):
     assert len(rows) > 600
     perf = (tmp_path / "demo" / "performance_arkit52.csv").read_text().splitlines()
     assert perf[0].startswith("time,tracked,browDownLeft")
-    from tests.conftest import ROOT
-
-    if (ROOT / ".venv-blender" / "bin" / "python").exists():  # make sets it up: the Blender step
-        assert (tmp_path / "demo" / "take.blend").stat().st_size > 100_000
-        assert (tmp_path / "demo" / "take.mp4").read_bytes()[4:8] == b"ftyp"
-        assert "Blender" in r.stdout and "no re-tracking" in r.stdout
-        assert not (tmp_path / "demo" / "take_direct.mp4").exists()
+    assert (tmp_path / "demo" / "take_baked.fctake").exists() and "report" in r.stdout
+    assert "no .blend, no renders" in r.stdout and not (tmp_path / "demo" / "take.mp4").exists()

@@ -29,8 +29,11 @@ def _examples() -> list[tuple[str, str]]:
     for doc in DOCS:
         text = doc.read_text(encoding="utf-8")
         spans = re.findall(r"`(facecast [^`]+)`", text)
-        for block in re.findall(r"```(?:sh|bash)?\n(.*?)```", text, flags=re.S):
-            spans += [ln.split("#")[0].strip() for ln in block.splitlines()]
+        # fenced blocks from their opening to their closing fence (so a ```python block's
+        # closing fence never opens one); shell blocks only
+        for lang, block in re.findall(r"^```(\w*)\n(.*?)^```", text, flags=re.S | re.M):
+            if lang in ("", "sh", "bash"):
+                spans += [ln.split("#")[0].strip() for ln in block.splitlines()]
         out += [(doc.name, s) for s in spans if s.startswith("facecast ") and s not in NOT_COMMANDS]
     return out
 

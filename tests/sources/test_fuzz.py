@@ -50,24 +50,44 @@ def decoders():
 
 
 def feed(name, data):
+    """Feed ``data`` to a fresh decoder, then the valid packet: (what the bad data gave — the
+    string "rejected" or its frames —, the frames of the valid packet after it)."""
+    dec = decoders()[name]
     try:
-        decoders()[name].frames(data)
+        got = dec.frames(data)
     except DecodeError:
-        pass
+        got = "rejected"
+    return got, dec.frames(VALID[name])
+
+
+def _sane(frames) -> bool:
+    """Frames a decoder let through carry finite numbers only (it checks every value)."""
+    return all(
+        np.isfinite(np.asarray(f.weights, dtype=np.float64)).all()
+        and np.isfinite(f.head_rotation).all() and np.isfinite(f.eyes).all()
+        for f in frames
+    )  # fmt: skip
 
 
 @pytest.mark.parametrize("name", list(VALID))
 @FAST
 @given(data=st.binary(max_size=4096))
 def test_random_bytes(name, data):
-    feed(name, data)
+    got, after = feed(name, data)
+    assert got == "rejected" or _sane(got)  # rejected, or frames with finite values only
+    assert len(after) == 1  # the decoder is not poisoned: the next good packet decodes
 
 
 @pytest.mark.parametrize("name", list(VALID))
 def test_truncation_at_every_offset(name):
     valid = VALID[name]
+    rejected = 0
     for cut in range(len(valid)):
-        feed(name, valid[:cut])
+        got, after = feed(name, valid[:cut])
+        assert got == "rejected" or got == [], (cut, got)  # no truncated packet makes a frame
+        assert len(after) == 1, cut
+        rejected += got == "rejected"
+    assert rejected >= len(valid) - 3  # all but the empty packet and whole-message boundaries
 
 
 @pytest.mark.parametrize("name", list(VALID))
@@ -78,7 +98,9 @@ def test_bit_flips(name, data):
     for _ in range(data.draw(st.integers(1, 8))):
         i = data.draw(st.integers(0, len(raw) - 1))
         raw[i] ^= 1 << data.draw(st.integers(0, 7))
-    feed(name, bytes(raw))
+    got, after = feed(name, bytes(raw))
+    assert got == "rejected" or _sane(got)
+    assert len(after) == 1
 
 
 @FAST

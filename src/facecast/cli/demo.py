@@ -32,6 +32,9 @@ def demo(
     judge: bool = typer.Option(
         True, "--judge/--no-judge", help="Render directly too and re-track both renders."
     ),
+    blender: bool = typer.Option(
+        True, "--blender/--no-blender", help="The Blender step: the .blend, renders and judge."
+    ),
     quiet: bool = quiet_option(),
 ) -> None:
     """Run the pipeline on built-in material: a six-emotion performance (EMFACS prototypes as
@@ -41,10 +44,10 @@ def demo(
     con = Console()
     with progress_bar("demo", "steps", quiet, console=con) as step:
         step(0, STEPS)
-        _run(con, out, step, judge)
+        _run(con, out, step, judge, blender)
 
 
-def _run(con: Console, out: Path, step, judge: bool = True) -> None:
+def _run(con: Console, out: Path, step, judge: bool = True, blender: bool = True) -> None:
     from facecast.demo.run import run_demo
 
     report = run_demo(out)
@@ -96,7 +99,10 @@ def _run(con: Console, out: Path, step, judge: bool = True) -> None:
         con.print(f"  J({pair}) mean {mean:.3f}  [{low:.3f}, {high:.3f}]")
     con.print(f"survey for LimeSurvey: {_q(study.survey)}")
     con.print(f"report:                {_q(study.report)}")
-    _blender(con, Path(a["simplified"]), out, step, judge)
+    if blender:
+        _blender(con, Path(a["simplified"]), out, step, judge)
+    else:
+        con.print("\n(--no-blender: no .blend, no renders, no judge)")
     step(STEPS)
 
 

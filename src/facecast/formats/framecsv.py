@@ -17,7 +17,14 @@ from pathlib import Path
 import numpy as np
 
 from facecast.channels import detect_schema, get_schema, schema_ids
-from facecast.csvtable import Table, check_row_lengths, numeric_columns, read_table, write_csv_table
+from facecast.csvtable import (
+    Table,
+    check_never_backwards,
+    check_row_lengths,
+    numeric_columns,
+    read_table,
+    write_csv_table,
+)
 from facecast.errors import InputFileError, SchemaError
 from facecast.formats.base import Format
 from facecast.frames import FrameBatch
@@ -92,14 +99,7 @@ def frames_from_table(table: Table) -> FrameBatch:
         ) from None
     values = numeric_columns(table, [t_col, *([k_col] if k_col is not None else []), *chan_cols])
     time = values[:, 0]
-    bad = np.flatnonzero(np.diff(time) < 0)
-    if bad.size:
-        raise InputFileError(
-            "time goes backwards",
-            file=table.path,
-            row=table.line_numbers[bad[0] + 1],
-            column="time",
-        )
+    check_never_backwards(table, time, "time", "time")
     tracked = None
     first = 1
     if k_col is not None:

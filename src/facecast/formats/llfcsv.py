@@ -22,7 +22,13 @@ from pathlib import Path
 import numpy as np
 
 from facecast.channels import conversion_matrix, get_schema
-from facecast.csvtable import Table, check_row_lengths, numeric_columns, read_table
+from facecast.csvtable import (
+    Table,
+    check_never_backwards,
+    check_row_lengths,
+    numeric_columns,
+    read_table,
+)
 from facecast.errors import FacecastError, InputFileError
 from facecast.formats.base import Format
 from facecast.frames import FrameBatch
@@ -112,14 +118,7 @@ def frames_from_table(table: Table, fps: float = 60.0) -> FrameBatch:
                 row=table.line_numbers[i],
                 column=table.header[0],
             ) from None
-    bad = np.flatnonzero(np.diff(times) < 0)
-    if bad.size:
-        raise InputFileError(
-            "timecode goes backwards",
-            file=table.path,
-            row=table.line_numbers[bad[0] + 1],
-            column=table.header[0],
-        )
+    check_never_backwards(table, times, table.header[0], "timecode")
     values = np.zeros((len(table.rows), len(schema)))
     values[:, targets] = numeric_columns(table, value_cols)
     head, eyes = pose_from_angles(values)

@@ -11,7 +11,6 @@ from __future__ import annotations
 import json
 import os
 from dataclasses import dataclass, field
-from importlib import resources
 from typing import Any
 
 from pydantic import ConfigDict
@@ -20,7 +19,7 @@ from facecast.channels import get_schema, schema_ids
 from facecast.errors import MappingError
 from facecast.models import Finite, FrozenModel, Name, Text, validate
 from facecast.retarget.steps import Steps
-from facecast.textfiles import check_format, read_json, write_atomic
+from facecast.textfiles import builtin_ids, builtin_or_file, check_format, write_atomic
 
 __all__ = ["DEFAULT_MAPPING", "Entry", "Mapping", "Steps", "load_mapping", "mapping_ids"]
 
@@ -136,8 +135,7 @@ def parse_mapping(data: Any, path: str) -> Mapping:
 
 def mapping_ids() -> tuple[str, ...]:
     """Ids of the mapping presets shipped with facecast."""
-    folder = resources.files("facecast.retarget").joinpath("presets")
-    return tuple(sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".json")))
+    return builtin_ids("facecast.retarget", "presets")
 
 
 def load_mapping(mapping: str | os.PathLike) -> Mapping:
@@ -148,9 +146,7 @@ def load_mapping(mapping: str | os.PathLike) -> Mapping:
     MappingError
         The file is missing, not JSON, or fails validation; the message names file and field.
     """
-    name = os.fspath(mapping)
-    if name in mapping_ids():
-        text = resources.files("facecast.retarget").joinpath("presets", f"{name}.json")
-        return parse_mapping(json.loads(text.read_text("utf-8")), f"{name} (built-in mapping)")
-    missing = f"no such mapping (presets: {', '.join(mapping_ids())})"
-    return parse_mapping(read_json(name, MappingError, missing), name)
+    data, shown = builtin_or_file(
+        mapping, "facecast.retarget", "presets", "mapping", MappingError, "presets"
+    )
+    return parse_mapping(data, shown)

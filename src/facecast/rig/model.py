@@ -9,12 +9,10 @@ the bone channels. Arrays of rig values use this order as their columns.
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import os
 from dataclasses import dataclass, field
 from functools import cached_property
-from importlib import resources
 from typing import Annotated, Any
 
 import numpy as np
@@ -22,7 +20,7 @@ from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationInf
 
 from facecast.errors import RigError
 from facecast.models import Finite, FrozenModel, Name, Text, validate
-from facecast.textfiles import check_format, read_json
+from facecast.textfiles import builtin_ids, builtin_or_file, check_format
 
 __all__ = ["Bone", "Control", "ControlRig", "Driver", "Property", "load_rig", "rig_ids"]
 
@@ -254,8 +252,7 @@ def _parse(data: Any, path: str) -> ControlRig:
 
 def rig_ids() -> tuple[str, ...]:
     """Ids of the rigs shipped with facecast."""
-    folder = resources.files("facecast.rig").joinpath("data")
-    return tuple(sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".json")))
+    return builtin_ids("facecast.rig", "data")
 
 
 def load_rig(rig: str | os.PathLike) -> ControlRig:
@@ -266,10 +263,5 @@ def load_rig(rig: str | os.PathLike) -> ControlRig:
     RigError
         The file is missing, not JSON, or fails validation; the message names file and field.
     """
-    text_path = os.fspath(rig)
-    if text_path in rig_ids():
-        res = resources.files("facecast.rig").joinpath("data", f"{text_path}.json")
-        text, shown = res.read_text("utf-8"), f"{text_path} (built-in rig)"
-        return _parse(json.loads(text), shown)
-    missing = f"no such rig (built-in rigs: {', '.join(rig_ids())})"
-    return _parse(read_json(text_path, RigError, missing), text_path)
+    data, shown = builtin_or_file(rig, "facecast.rig", "data", "rig", RigError, "built-in rigs")
+    return _parse(data, shown)
