@@ -9,7 +9,6 @@ from rich.console import Console
 from rich.markup import escape
 
 from facecast.cli import emit, json_option
-from facecast.pipeline import retarget_file
 from facecast.retarget.mapping import DEFAULT_MAPPING
 
 
@@ -33,6 +32,8 @@ def retarget(
     as_json: bool = json_option(),
 ) -> None:
     """Retarget tracker frames onto the facial control rig (paper §4)."""
+    from facecast.pipeline import retarget_file  # numba and the formats load on use
+
     result = retarget_file(input, output, mapping, rig)
     if as_json:
         summary = {"output": str(result.output), "frames": result.frames,
