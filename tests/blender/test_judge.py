@@ -133,6 +133,7 @@ def gaze_take(tmp_path_factory):
     return path
 
 
+@pytest.mark.xdist_group("judge-gaze")  # its own renders: free to run beside the others
 @pytest.mark.parametrize("mode", ["rotation", "target"])
 def test_the_rendered_eyes_follow_the_takes_gaze(gaze_take, mode):
     """Issue 12: in a take whose eyes move, the re-tracked eyeLook channels follow the input
