@@ -105,10 +105,12 @@ def _baked_path(take: str | os.PathLike) -> Iterator[str]:
     take = Path(take)
     if not take.exists():
         raise FacecastError("no such take", file=str(take))
-    if take.suffix.lower() in (".fctake", ".journal"):
+    from facecast.formats import TAKE_SUFFIXES
+    from facecast.pipeline import baked_take
+
+    if take.suffix.lower() in TAKE_SUFFIXES:
         yield str(take.resolve())
         return
-    from facecast.pipeline import baked_take
 
     with tempfile.TemporaryDirectory() as tmp:
         yield str(baked_take(take).save(Path(tmp) / f"{take.stem}.fctake"))

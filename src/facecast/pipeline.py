@@ -12,7 +12,7 @@ from facecast.anim.bake import OneEuro
 from facecast.anim.edit import History
 from facecast.anim.ops import baked, simplified
 from facecast.errors import FacecastError
-from facecast.formats import import_take, read_frames, take_output
+from facecast.formats import TAKE_SUFFIXES, import_take, read_frames, take_output
 from facecast.formats.rigcsv import write_rig_csv
 from facecast.retarget.engine import Retargeter, RigFrames
 from facecast.retarget.mapping import DEFAULT_MAPPING, Mapping
@@ -104,7 +104,7 @@ def baked_take(path: str | os.PathLike, fps: float = 30.0) -> Take:
     (a phone's take CSV, an ``.fsb``, ...) imported and baked in memory with the default mapping
     at ``fps`` (nothing is written)."""
     take = import_take(path)
-    if take.curves is not None or Path(path).suffix.lower() in (".fctake", ".journal"):
+    if take.curves is not None or Path(path).suffix.lower() in TAKE_SUFFIXES:
         return take
     return baked(take, fps, made_by="bake (in memory)")
 

@@ -60,8 +60,7 @@ def formats(as_json: bool = json_option()) -> None:
 
     if as_json:
         rows = [{"name": f.name, "endings": list(f.suffixes), "description": f.description,
-                 "read": f.read is not None or f.read_table is not None,
-                 "export": f.write is not None, "written_by": f.writes}
+                 "read": bool(f.read_by), "export": f.write is not None, "written_by": f.writes}
                 for f in FORMATS.values()]  # fmt: skip
         emit(True, {"formats": rows}, "")
         return
@@ -69,7 +68,5 @@ def formats(as_json: bool = json_option()) -> None:
 
     table = Table("format", "endings", "read", "written", "what")
     for f in FORMATS.values():
-        read = "by ending" if f.read else ("by header" if f.read_table else "")
-        table.add_row(f.name, " ".join(f.suffixes), read, "export" if f.write else f.writes,
-                      f.description)  # fmt: skip
+        table.add_row(f.name, " ".join(f.suffixes), f.read_by, f.written_by, f.description)
     plain().print(table)

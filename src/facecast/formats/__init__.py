@@ -30,11 +30,12 @@ from facecast.formats import (
 )
 from facecast.formats.base import Format
 from facecast.frames import FrameBatch
-from facecast.takes import Take
+from facecast.takes import Take, load_take
 
 __all__ = [
     "EXPORTERS",
     "FORMATS",
+    "TAKE_SUFFIXES",
     "Format",
     "export_take",
     "format_table",
@@ -54,6 +55,9 @@ FORMATS: dict[str, Format] = {
 _BY_SUFFIX: dict[str, Callable] = {
     s: f.read for f in FORMATS.values() if f.read is not None for s in f.suffixes
 }
+
+#: endings of facecast's own takes (a take and its journal): imported as they are
+TAKE_SUFFIXES = fctake.FORMATS[0].suffixes + fctake.FORMATS[1].suffixes
 
 #: file ending → (description, take writer): what ``facecast export`` writes
 EXPORTERS: dict[str, tuple[str, Callable]] = {
@@ -101,9 +105,7 @@ def import_take(path: str | os.PathLike, fps: float | None = None) -> Take:
     """Any frame file as a take: a take or journal as it is, any other file's frames (see
     :func:`read_frames`) with where they came from in ``meta["imported_from"]``; a Live Link
     Face take CSV keeps its start timecode (``frames.source["start_timecode"]``)."""
-    if Path(path).suffix.lower() in (".fctake", ".journal"):
-        from facecast.takes import load_take
-
+    if Path(path).suffix.lower() in TAKE_SUFFIXES:
         return load_take(path)
     batch = read_frames(path, fps)
     meta = {"imported_from": {"file": Path(path).name, "format": batch.source.get("format")}}
@@ -125,8 +127,7 @@ def format_table() -> str:
     """The Markdown table of every format (docs/formats.md holds it; a test keeps them equal)."""
     rows = ["| format | endings | read | written | what |", "|---|---|---|---|---|"]
     for f in FORMATS.values():
-        read = "by ending" if f.read else ("by header row" if f.read_table else "—")
-        written = "export" if f.write else (f.writes or "—")
         ends = " ".join(f.suffixes)
-        rows.append(f"| `{f.name}` | {ends} | {read} | {written} | {f.description} |")
+        rows.append(f"| `{f.name}` | {ends} | {f.read_by or '—'} | {f.written_by or '—'} "
+                    f"| {f.description} |")  # fmt: skip
     return "\n".join(rows)

@@ -37,3 +37,13 @@ class Format:
     read_table: Callable[[Table], FrameBatch] | None = None
     write: Callable[[Take, PathLike], Path] | None = None
     writes: str = ""  # what writes it when ``write`` is not a take writer: "rig channels", ...
+
+    @property
+    def read_by(self) -> str:
+        """How a file of this format is recognised: "by ending", "by header row" or ""."""
+        return "by ending" if self.read else ("by header row" if self.read_table else "")
+
+    @property
+    def written_by(self) -> str:
+        """What writes it: "export" (a take writer) or the ``writes`` note."""
+        return "export" if self.write else self.writes

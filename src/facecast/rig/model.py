@@ -16,7 +16,7 @@ from functools import cached_property
 from typing import Annotated, Any
 
 import numpy as np
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationInfo, field_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, field_validator
 
 from facecast.errors import RigError
 from facecast.models import Finite, FrozenModel, Name, Text, validate
@@ -169,15 +169,7 @@ class _PropertyModel(_Open):
     name: Name
     min: Finite
     max: Finite
-    default: Finite | None = None
-
-    @field_validator("default")
-    @classmethod
-    def _inside(cls, default: float | None, info: ValidationInfo) -> float | None:
-        lo, hi = info.data.get("min"), info.data.get("max")
-        if default is not None and lo is not None and hi is not None and not lo <= default <= hi:
-            raise ValueError(f"default {default} is outside [{lo}, {hi}]")
-        return default
+    default: Finite | None = None  # checked against min and max in _parse, given or implied
 
 
 class _ChannelModel(_Open):
@@ -223,7 +215,7 @@ def _parse(data: Any, path: str) -> ControlRig:
     properties = []
     for i, p in enumerate(doc.properties):
         default = p.default if p.default is not None else (p.min if p.min > 0 else 0.0)
-        if not p.min <= default <= p.max:  # the implied default (the file gives none)
+        if not p.min <= default <= p.max:
             raise _fail(path, f"properties[{i}].default",
                         f"default {default} is outside [{p.min}, {p.max}]")  # fmt: skip
         properties.append(Property(p.name, p.min, p.max, default, _extra(p)))
