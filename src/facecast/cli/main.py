@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from functools import cache
 
 import typer
 
@@ -60,13 +61,21 @@ demo.register(app)
 take.register(app)
 
 
+@cache
+def command():
+    """The click command tree, built once per process: Typer rebuilds it from the functions'
+    signatures on every call (about 40 ms), which a script or a test calling ``main`` many times
+    would pay each time."""
+    return typer.main.get_command(app)
+
+
 def main(argv: list[str] | None = None) -> None:
     """Run the CLI; bad input ends with one line on stderr and exit code 1, never a traceback."""
     from facecast.log import configure
 
     configure(config.env("FACECAST_LOG"))
     try:
-        app(args=argv, prog_name="facecast")
+        command()(args=argv, prog_name="facecast")
     except FacecastError as e:
         print(f"facecast: error: {e}", file=sys.stderr)
         sys.exit(1)
