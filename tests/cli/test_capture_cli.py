@@ -14,6 +14,7 @@ from facecast.channels import get_schema
 from facecast.formats.framecsv import write_frames_csv
 from facecast.frames import FrameBatch
 from facecast.sources import faceshift as fs
+from tests.conftest import wait_until_listening
 
 
 def cli(*args):
@@ -56,7 +57,7 @@ def test_record_what_send_streams(tmp_path, frames_csv, protocol, source, schema
             "--duration", 30, "-o", take),
         stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
-    time.sleep(1.2)
+    wait_until_listening(rec)
     r = run("send", path, "--protocol", protocol, "--port", port, "--rate", "real", "--speed", 4)
     assert r.returncode == 0, r.stderr
     _, err = rec.communicate(timeout=40)
@@ -126,8 +127,9 @@ def test_retarget_accepts_fsb(tmp_path):
 def test_listen_shows_a_live_view(tmp_path):
     port = free_port()
     proc = subprocess.Popen(cli("listen", "--source", "vmc", "--port", port, "--duration", 2.5),
-                            stdout=subprocess.PIPE, text=True)  # fmt: skip
-    time.sleep(1.2)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    said = wait_until_listening(proc)
+    assert said == f"listening to vmc on 127.0.0.1:{port} for 2.5 s\n"
     from pythonosc.udp_client import SimpleUDPClient
 
     c = SimpleUDPClient("127.0.0.1", port)
@@ -216,7 +218,7 @@ def test_record_never_replaces_a_take_without_force(tmp_path, frames_csv):
             "--duration", 30, "-o", take, "--force"),
         stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
-    time.sleep(1.2)
+    wait_until_listening(rec)
     r = run("send", path, "--protocol", "livelinkface", "--port", port, "--rate", "real",
             "--speed", 4)  # fmt: skip
     assert r.returncode == 0, r.stderr

@@ -17,6 +17,7 @@ from facecast.frames import FrameBatch
 from facecast.sources.livelinkface import encode_packet
 from facecast.takes import JournalWriter, Take, load_take, read_journal
 from facecast.takes.journal import frame_dtype
+from tests.conftest import wait_until_listening
 
 
 def batch(n=20):
@@ -112,7 +113,7 @@ def test_killed_recording_leaves_a_journal_that_opens(tmp_path):
         stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
     try:
-        time.sleep(1.5)  # start-up
+        wait_until_listening(proc)
         sent = 0
         with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
             start = time.time()

@@ -22,6 +22,7 @@ from facecast.sources.record import record
 from facecast.sources.registry import SourceSpec
 from facecast.sources.transport import Receiver
 from facecast.takes import load_take
+from tests.conftest import wait_until_listening
 from tests.transport.hostile import (
     CORPUS,
     hostile,
@@ -343,11 +344,12 @@ def test_record_until_stopped_writes_the_take_on_sigterm_or_ctrl_c(tmp_path, sig
     take = tmp_path / "t.fctake"
     proc = subprocess.Popen(_cli("record", "--source", "livelinkface", "--port", port, "-o", take),
                             stderr=subprocess.PIPE, text=True)  # fmt: skip
-    time.sleep(2.0)  # the receiver is up
+    said = wait_until_listening(proc)
     send_all(port, [valid("livelinkface", i) for i in range(40)])
     time.sleep(0.5)
     proc.send_signal(getattr(signal, sig))
     _, err = proc.communicate(timeout=20)
+    err = said + err
     assert proc.returncode == 0, err
     assert f"stopped by {sig}: 40 frames" in err and str(take) in err
     assert len(load_take(take)) == 40 and not take.with_name("t.fctake.journal").exists()
@@ -360,7 +362,7 @@ def test_listen_shows_markup_in_a_packet_as_text(tmp_path):
     proc = subprocess.Popen(_cli("listen", "--source", "vmc", "--port", port, "--duration", 3),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env={**os.environ, "COLUMNS": "200"})  # fmt: skip
-    time.sleep(1.5)
+    wait_until_listening(proc)
     send_all(port, [valid("vmc", 1), hostile("vmc_markup_name_inf"), valid("vmc", 2)])
     out, err = proc.communicate(timeout=20)
     assert proc.returncode == 0, err

@@ -155,17 +155,24 @@ def listen(
         return
     rx = _receiver(source, port, host, listen_host, allow, follow)
     con = plain()
-    start = time.monotonic()
-    with rx, Live(_view(rx), console=con, refresh_per_second=4, transient=False) as live:
+    with rx:
+        # the socket is bound: said on stderr first, so a script (or a test) knows when to send
+        until = f" for {duration:g} s" if duration else " until Ctrl-C"
+        plain(stderr=True).print(f"listening to {rx.spec.name} on {rx.host}:{rx.port}{until}")
+        _live_view(rx, con, time.monotonic(), duration)
+    if rx.failed:
+        raise FacecastError(f"the receiver failed: {rx.failed}")
+    con.print(f"stopped: {rx.stats.frames} frames, {rx.stats.decode_errors} decode errors")
+
+
+def _live_view(rx, con, start: float, duration: float | None) -> None:
+    with Live(_view(rx), console=con, refresh_per_second=4, transient=False) as live:
         try:
             while not rx.failed and (duration is None or time.monotonic() - start < duration):
                 time.sleep(0.25)
                 live.update(_view(rx))
         except KeyboardInterrupt:
             pass
-    if rx.failed:
-        raise FacecastError(f"the receiver failed: {rx.failed}")
-    con.print(f"stopped: {rx.stats.frames} frames, {rx.stats.decode_errors} decode errors")
 
 
 def record_cmd(
