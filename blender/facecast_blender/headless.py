@@ -1,12 +1,13 @@
 """Headless jobs for ``facecast blend`` and ``facecast render`` (run under the bpy wheel).
 
 ``python -m facecast_blender.headless`` reads a JSON job on stdin — ``{"take", "blend",
-"export", "render", "frames_dir", "still", "stills", "engine", "size", "side_video", "assets",
-"direct", "gaze"}`` — builds the character with its face board, puts the take on it (capture
-layer + edit layers) and writes the ``.blend``, an FBX or USD file (:mod:`.interchange`), the
-video, a PNG sequence and/or stills. With ``direct`` the face shapes are keyed from the take's
-tracker weights instead of being driven by the board (head and eyes still follow the board);
-``gaze`` is ``rotation`` or ``target``. While rendering it prints a progress line per frame
+"export", "render", "frames_dir", "still", "stills", "engine", "samples", "size", "side_video",
+"assets", "direct", "gaze"}`` — builds the character with its face board, puts the take on it
+(capture layer + edit layers) and writes the ``.blend``, an FBX or USD file
+(:mod:`.interchange`), the video, a PNG sequence and/or stills. With ``direct`` the face shapes
+are keyed from the take's tracker weights instead of being driven by the board (head and eyes
+still follow the board); ``gaze`` is ``rotation`` or ``target``; ``samples`` the anti-aliasing
+samples (``facecast.app.SAMPLES``). While rendering it prints a progress line per frame
 (``facecast.blenderjob.PROGRESS``); at the end one JSON line with what it wrote, or one line
 ``error: …`` and exits 1.
 """
@@ -56,6 +57,7 @@ def run(job: dict) -> dict:
     render.frame_face(scene, body)
     engine = job.get("engine", "workbench")
     size = tuple(job.get("size") or (640, 480))
+    samples = job.get("samples")
     out: dict = {"frames": scene.frame_end - scene.frame_start + 1, "fps": scene.render.fps}
     if job.get("blend"):
         path = Path(job["blend"])
@@ -72,12 +74,13 @@ def run(job: dict) -> dict:
     if job.get("render"):
         t = time.perf_counter()
         video = render.render_video(
-            scene, job["render"], engine, size, job.get("side_video"), progress=_progress
+            scene, job["render"], engine, size, job.get("side_video"), _progress, samples
         )
         out.update(video=str(video), render_s=time.perf_counter() - t)
     if job.get("frames_dir"):  # a PNG sequence
         t = time.perf_counter()
-        folder = render.render_sequence(scene, job["frames_dir"], engine, size, _progress)
+        folder = render.render_sequence(scene, job["frames_dir"], engine, size, _progress,
+                                        samples)  # fmt: skip
         out.update(frames_dir=str(folder), render_s=time.perf_counter() - t)
     with tempfile.TemporaryDirectory() as tmp:
         # frames as PNG: "still" (at "still_frame", default the middle) and "stills",
@@ -87,15 +90,16 @@ def run(job: dict) -> dict:
             stills.append([job.get("still_frame", scene.frame_end // 2), job["still"]])
             out["still"] = job["still"]
         for frame, dest in stills:
-            [png] = render.render_frames(scene, Path(tmp), engine, size, [int(frame)])
+            [png] = render.render_frames(scene, Path(tmp), engine, size, [int(frame)],
+                                         samples=samples)  # fmt: skip
             shutil.copyfile(png, dest)
         if job.get("stills"):
             out["stills"] = [dest for _, dest in job["stills"]]
         if job.get("frames_only"):  # render speed: N frames, no video (benchmarks)
             n = int(job["frames_only"])
-            render.render_frames(scene, Path(tmp), engine, size, range(1))
+            render.render_frames(scene, Path(tmp), engine, size, range(1), samples=samples)
             t = time.perf_counter()  # the first frame (shader compilation, BVH) is not timed
-            render.render_frames(scene, Path(tmp), engine, size, range(n))
+            render.render_frames(scene, Path(tmp), engine, size, range(n), samples=samples)
             out.update(render_frames=n, render_s=time.perf_counter() - t)
     return out
 

@@ -124,19 +124,32 @@ def frame_face(scene, body=None) -> None:
     shading.cavity_type = "WORLD"
 
 
+def set_samples(scene, engine: str, samples: int | None) -> None:
+    """Anti-aliasing samples per frame (``facecast.app.SAMPLES``; None: the engine's default)."""
+    from facecast.app import render_samples
+
+    n = render_samples(engine, samples)
+    if engine == "workbench":
+        scene.display.render_aa = {0: "OFF", 1: "FXAA"}.get(n, str(n))
+    elif engine == "eevee":
+        scene.eevee.taa_render_samples = n
+    else:
+        scene.cycles.samples = n
+
+
 def render_frames(
-    scene, folder: Path, engine: str, size=(640, 480), frames=None, progress=None
+    scene, folder: Path, engine: str, size=(640, 480), frames=None, progress=None, samples=None
 ) -> list[Path]:
     """Render ``frames`` (default: the scene range) as PNG into ``folder``; returns the files.
-    ``progress(done, total)`` is called after each frame."""
+    ``progress(done, total)`` is called after each frame; ``samples`` as :func:`set_samples`."""
     set_engine(scene, engine)
+    set_samples(scene, engine, samples)
     scene.render.resolution_x, scene.render.resolution_y = size
     scene.render.resolution_percentage = 100
     scene.render.image_settings.file_format = "PNG"
     if engine == "workbench":  # the painted skin, brows, lips and eyes (colour attributes)
         scene.display.shading.color_type = "VERTEX"
     if engine == "cycles":
-        scene.cycles.samples = 16
         scene.cycles.device = "CPU"
     if scene.camera is None:
         frame_face(scene)
@@ -160,7 +173,7 @@ def _is_sequence_folder(folder: Path) -> bool:
 
 
 def render_sequence(scene, folder: str, engine: str = "workbench", size=(640, 480),
-                    progress=None) -> Path:  # fmt: skip
+                    progress=None, samples=None) -> Path:  # fmt: skip
     """Render the scene range as ``folder/frame_000000.png`` … (frame 0 is the range's first).
     The frames are written beside ``folder`` and moved in when all are done, so a failed render
     leaves no partial sequence; an existing ``folder`` is replaced only when it holds nothing
@@ -176,7 +189,7 @@ def render_sequence(scene, folder: str, engine: str = "workbench", size=(640, 48
     shutil.rmtree(part, ignore_errors=True)
     part.mkdir()
     try:
-        render_frames(scene, part, engine, size, progress=progress)
+        render_frames(scene, part, engine, size, progress=progress, samples=samples)
         if out.exists():
             shutil.rmtree(out)
         os.replace(part, out)
@@ -207,7 +220,7 @@ def encode(folder: Path, fps: float, output: Path, side_video: str | None = None
 
 def render_video(
     scene, output: str, engine: str = "workbench", size=(640, 480), side_video: str | None = None,
-    progress=None,
+    progress=None, samples=None,
 ) -> Path:  # fmt: skip
     """Render the scene range to ``output`` (.mp4); ``progress(done, total)`` after each frame."""
     out = Path(output)
@@ -216,7 +229,7 @@ def render_video(
     part = out.with_name(f".{out.name}.part{out.suffix}")
     try:
         with tempfile.TemporaryDirectory(prefix="facecast-render-") as tmp:
-            render_frames(scene, Path(tmp), engine, size, progress=progress)
+            render_frames(scene, Path(tmp), engine, size, progress=progress, samples=samples)
             encode(Path(tmp), scene.render.fps / scene.render.fps_base, part, side_video)
         os.replace(part, out)  # nothing half-written under the final name
     finally:

@@ -29,6 +29,7 @@ from facecast.errors import FacecastError
 __all__ = [
     "ENGINES",
     "GAZE_MODES",
+    "SAMPLES",
     "Punch",
     "blend_take",
     "finish_recording",
@@ -42,6 +43,28 @@ ENGINES = {
     "eevee": "Real-time engine (slow headless)",
     "cycles": "Path tracer (CPU)",
 }
+#: anti-aliasing samples per frame, per engine: (the counts it takes, None for any from 1; its
+#: default). Workbench's cost grows with them (320x240 here: 0.10 s a frame with none, 0.15 s
+#: with FXAA, 0.35 s with 8); 0 is none and 1 is FXAA, one sample smoothed
+SAMPLES = {
+    "workbench": ((0, 1, 5, 8, 11, 16, 32), 8),
+    "eevee": (None, 64),
+    "cycles": (None, 16),
+}
+
+
+def render_samples(engine: str, samples: int | None) -> int:
+    """``samples`` checked for ``engine``, or the engine's default for None."""
+    allowed, default = SAMPLES[engine]
+    if samples is None:
+        return default
+    if (allowed is None and samples < 1) or (allowed is not None and samples not in allowed):
+        takes = ("a count from 1" if allowed is None
+                 else f"one of {', '.join(map(str, allowed[:-1]))} or {allowed[-1]}")  # fmt: skip
+        raise FacecastError(f"--samples for {engine} must be {takes} (not {samples})")
+    return samples
+
+
 #: how the eyes follow a take: name → what it does (--gaze, the extension's menu)
 GAZE_MODES = {
     "rotation": "Each eye bone turns by the tracker's eye angles",
@@ -143,18 +166,24 @@ def render_take(
     gaze: str = "rotation",
     progress: Callable[[int, int], None] | None = None,
     blend: str | os.PathLike | None = None,
+    samples: int | None = None,
 ) -> dict:
     """Render the take on the character: an ``.mp4`` (encoded by ffmpeg, optionally beside
     ``side_video``) or, for a folder, a PNG sequence; with ``blend``, the same Blender run also
-    writes that ``.blend``. Returns the job's result (``frames``, ``fps``, ``render_s``,
-    ``video`` or ``frames_dir``, ``blend``); ``progress(done, total)`` per frame."""
+    writes that ``.blend``. ``samples``: anti-aliasing samples (:data:`SAMPLES`; None, the
+    engine's default). Returns the job's result (``frames``, ``fps``, ``render_s``, ``video``
+    or ``frames_dir``, ``blend``); ``progress(done, total)`` per frame."""
     from facecast.blenderjob import run_job
+
+    if engine not in ENGINES:
+        raise FacecastError(f"unknown render engine {engine!r} ({', '.join(ENGINES)})")
 
     output = Path(output)
     sequence = output.suffix == "" or output.is_dir()
     job = {
         ("frames_dir" if sequence else "render"): str(output.resolve()),
         "engine": engine,
+        "samples": render_samples(engine, samples),
         "size": [int(size[0]), int(size[1])],
         "side_video": str(Path(side_video).resolve()) if side_video else None,
         "assets": assets,

@@ -74,7 +74,8 @@ def test_render_take_writes_the_blend_in_the_same_run(blender, tiny_take, tmp_pa
     from facecast.app import render_take
 
     monkeypatch.setenv("FACECAST_BLENDER_PYTHON", str(blender.python))
-    r = render_take(tiny_take, tmp_path / "t.mp4", size=(96, 72), blend=tmp_path / "t.blend")
+    r = render_take(tiny_take, tmp_path / "t.mp4", size=(96, 72), blend=tmp_path / "t.blend",
+                    samples=1)  # fmt: skip
     assert (tmp_path / "t.mp4").read_bytes()[4:8] == b"ftyp"
     blend = tmp_path / "t.blend"
     assert blend.stat().st_size > 100_000 and r["blend"] == str(blend)
@@ -83,15 +84,17 @@ def test_render_take_writes_the_blend_in_the_same_run(blender, tiny_take, tmp_pa
 
 
 def test_render_writes_an_mp4(blender, tiny_take, tmp_path):
+    """(With FXAA, ``--samples 1``: this test is about what a render writes, not its look.)"""
     out = tmp_path / "take.mp4"
-    proc = _cli(blender, "render", str(tiny_take), "-o", str(out), "--size", "96x72")
+    proc = _cli(blender, "render", str(tiny_take), "-o", str(out), "--size", "96x72",
+                "--samples", "1")  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     assert out.read_bytes()[4:8] == b"ftyp"  # an MP4 container
     assert "frames/s" in proc.stderr
     # beside the performer's video (here: the first render): twice as wide, same height
     side = tmp_path / "side.mp4"
     proc = _cli(blender, "render", str(tiny_take), "-o", str(side), "--size", "96x72",
-                "--side-video", str(out))  # fmt: skip
+                "--samples", "1", "--side-video", str(out))  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     assert _size(blender, side) == [192, 72] and _size(blender, out) == [96, 72]
 
@@ -114,6 +117,14 @@ def _size(blender, video):
         (["render", "{take}", "-o", "{tmp}/x.avi"], "must end in .mp4"),
         (["render", "{take}", "-o", "{tmp}/x.mp4", "--size", "big"], "--size must be"),
         (["render", "{take}", "-o", "{tmp}/x.mp4", "--engine", "povray"], "--engine must be"),
+        (
+            ["render", "{take}", "-o", "{tmp}/x.mp4", "--samples", "7"],
+            "--samples for workbench must be one of 0, 1, 5, 8, 11, 16 or 32",
+        ),
+        (
+            ["render", "{take}", "-o", "{tmp}/x.mp4", "--engine", "cycles", "--samples", "0"],
+            "--samples for cycles must be a count from 1",
+        ),
         (["blend", "{tmp}/missing.fctake", "-o", "{tmp}/x.blend"], "no such take"),
         (["blend", "{raw}", "-o", "{tmp}/x.blend"], "no curves yet"),
         (["blend", "{take}", "-o", "{tmp}/nowhere/x.blend"], "output folder does not exist"),
@@ -172,9 +183,18 @@ def test_the_scene_has_painted_skin_brows_and_eyes(blender, short_take, tmp_path
         np.testing.assert_allclose(np.reshape(got["colours"], (-1, 4)), colours, atol=1e-6)
 
 
+def _edge_energy(png) -> float:
+    """Mean absolute difference of neighbouring pixels' brightness: aliased edges raise it."""
+    from PIL import Image
+
+    g = np.asarray(Image.open(png).convert("L"), float)
+    return float(np.abs(np.diff(g, axis=0)).mean() + np.abs(np.diff(g, axis=1)).mean())
+
+
 def test_render_writes_a_png_sequence_with_progress(blender, tiny_take, tmp_path):
     """A folder as output: one PNG per frame, replaced as a whole on a second render; the job
-    reports each frame as it goes (the CLI's progress bar and time left)."""
+    reports each frame as it goes (the CLI's progress bar and time left). The second render has
+    no anti-aliasing (samples 0): its edges are harder than the first's (8 samples)."""
     from facecast.blenderjob import run_job
     from facecast.takes import load_take
 
@@ -187,18 +207,22 @@ def test_render_writes_a_png_sequence_with_progress(blender, tiny_take, tmp_path
     assert names == [f"frame_{i:06d}.png" for i in range(last + 1)]
     assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in frames.iterdir())
     assert not list(tmp_path.glob(".*part*"))
+    smooth = [_edge_energy(frames / f"frame_{i:06d}.png") for i in (0, last)]
     seen = []
     import os
 
     os.environ["FACECAST_BLENDER_PYTHON"] = str(blender.python)
     try:
-        r = run_job({"take": str(tiny_take), "frames_dir": str(frames), "size": [32, 24]},
+        r = run_job({"take": str(tiny_take), "frames_dir": str(frames), "size": [64, 48],
+                     "samples": 0},
                     progress=lambda done, total: seen.append((done, total)))  # fmt: skip
     finally:
         del os.environ["FACECAST_BLENDER_PYTHON"]
     assert r["frames_dir"] == str(frames)
     assert seen == [(i, last + 1) for i in range(1, last + 2)]
     assert len(list(frames.iterdir())) == last + 1
+    hard = [_edge_energy(frames / f"frame_{i:06d}.png") for i in (0, last)]
+    assert all(h > 1.05 * s for h, s in zip(hard, smooth, strict=True)), (hard, smooth)
     # a folder that holds anything else is not replaced
     other = tmp_path / "mine"
     other.mkdir()

@@ -49,7 +49,9 @@ def _cli(*args, python=None):
 
 @pytest.fixture(scope="module")
 def renders(labelled_take):
-    """The take rendered at 320×240 with Workbench, through the face board and direct (4.5)."""
+    """The take rendered at 320×240 with Workbench, through the face board and direct (4.5),
+    with FXAA (``--samples 1``) instead of the default 8 samples: four times faster, and the
+    judge reads the same (figures below)."""
     python = VERSIONS["4.5"]
     if not python.exists():
         pytest.skip("the bpy 4.5 wheel is not installed (make blender-env)")
@@ -57,11 +59,17 @@ def renders(labelled_take):
     out = {}
     for kind, extra in (("rig", []), ("direct", ["--direct"])):
         video = labelled_take.with_name(f"{kind}.mp4")
-        proc = _cli("render", str(labelled_take), "-o", str(video), "--size", "320x240", *extra,
-                    python=python)  # fmt: skip
+        proc = _cli("render", str(labelled_take), "-o", str(video), "--size", "320x240",
+                    "--samples", "1", *extra, python=python)  # fmt: skip
         assert proc.returncode == 0, proc.stderr
         out[kind] = video
     return out
+
+
+@pytest.fixture(scope="module")
+def judged(renders, labelled_take):
+    """``facecast eval retrack --json`` of each render against the take (once per render)."""
+    return {kind: _retrack(video, labelled_take) for kind, video in renders.items()}
 
 
 def _retrack(video, take, *extra):
@@ -71,11 +79,13 @@ def _retrack(video, take, *extra):
 
 
 # Thresholds, measured on this take (122 frames at 15 fps, 320×240, Workbench, bpy 4.5, the
-# bundled model, the default mapping paper-fit, portrait camera and lights, painted mouth) on
-# 2026-12-16 and written down with a margin:
-#   rig-driven: detected 1.00, mean r 0.543 over 32 channels, gaze r 0.80, recognised 5 of 6
+# bundled model, the default mapping paper-fit, portrait camera and lights, painted mouth) and
+# written down with a margin. With FXAA, as rendered here (2026-12-17):
+#   rig-driven: detected 1.00, mean r 0.547 over 32 channels, gaze r 0.76, recognised 5 of 6
 #               (fear read as surprise), J 0.68;
-#   direct:     detected 1.00, mean r 0.532, gaze r 0.82, recognised 6 of 6, J 0.65.
+#   direct:     detected 1.00, mean r 0.508, gaze r 0.81, recognised 6 of 6, J 0.65.
+# With the default 8 samples (make demo, the README): rig 0.545, gaze 0.82, 5 of 6, J 0.68;
+# direct 0.532, gaze 0.82, 6 of 6, J 0.65 — the same emotions read, the same Jaccard.
 # Issue 12 asks for 6 of 6 and mean r ≥ 0.75 from the default mapping: not reached (README).
 # (The grey character before painted eyes, brows, lips, lashes and teeth: rig 0.51, 4 of 6,
 # J 0.59; direct 0.42, 3 of 6, J 0.55.)
@@ -88,8 +98,8 @@ MEASURED = {
 
 
 @pytest.mark.parametrize("kind", ["rig", "direct"])
-def test_a_rendered_take_is_judged_end_to_end(renders, labelled_take, kind):
-    d = _retrack(renders[kind], labelled_take)
+def test_a_rendered_take_is_judged_end_to_end(judged, kind):
+    d = judged[kind]
     want = MEASURED[kind]
     assert d["frames"] == 122 and d["fps"] == pytest.approx(FPS)
     assert d["detected"] >= want["detected"]
@@ -105,22 +115,23 @@ def test_a_rendered_take_is_judged_end_to_end(renders, labelled_take, kind):
     assert "not people's" in d["respondent"]
 
 
-def test_the_rig_costs_at_most_ten_percent(renders, labelled_take):
+def test_the_rig_costs_at_most_ten_percent(judged):
     """Issue 12: mean r of the rig-driven render ≥ 0.9 × that of the direct render."""
-    rig, direct = (_retrack(renders[k], labelled_take) for k in ("rig", "direct"))
+    rig, direct = judged["rig"], judged["direct"]
     assert rig["mean_r"] >= 0.9 * direct["mean_r"]
     assert rig["jaccard"] >= 0.9 * direct["jaccard"]
 
 
 @pytest.fixture(scope="module")
 def gaze_take(tmp_path_factory):
-    """A take in which only the eyes move (±12° pitch, ±18° yaw, 10 s), given as ARKit gives
-    it: eye angles and eyeLook weights; baked with the default mapping."""
+    """A take in which only the eyes move (±12° pitch, ±18° yaw, 6 s: more than a period of
+    each), given as ARKit gives it: eye angles and eyeLook weights; baked with the default
+    mapping."""
     from facecast.channels import gaze_weights
     from facecast.frames import FrameBatch
 
     require_assets()
-    t = np.arange(600) / 60.0
+    t = np.arange(360) / 60.0
     yaw, pitch = 18 * np.sin(2 * np.pi * t / 4.1), 12 * np.sin(2 * np.pi * t / 2.7)
     eyes = np.stack([pitch, yaw, pitch, yaw], axis=1)
     schema = get_schema("arkit52")
@@ -137,8 +148,9 @@ def gaze_take(tmp_path_factory):
 @pytest.mark.parametrize("mode", ["rotation", "target"])
 def test_the_rendered_eyes_follow_the_takes_gaze(gaze_take, mode):
     """Issue 12: in a take whose eyes move, the re-tracked eyeLook channels follow the input
-    with r ≥ 0.7 — every one of the eight, in both gaze modes (measured 0.80–0.97, mean 0.90,
-    with eye rotation)."""
+    with r ≥ 0.7 — every one of the eight, in both gaze modes, at the default 8 samples (fine
+    detail: with FXAA the downward looks fall to 0.62). Measured 2026-12-17: 0.79–0.96, gaze r
+    0.89, with eye rotation; 0.78–0.94, 0.88, aimed at the Gaze bone."""
     python = VERSIONS["4.5"]
     if not python.exists():
         pytest.skip("the bpy 4.5 wheel is not installed (make blender-env)")
@@ -154,7 +166,7 @@ def test_the_rendered_eyes_follow_the_takes_gaze(gaze_take, mode):
     assert d["gaze_r"] >= 0.8
 
 
-def test_the_judge_refuses_the_wrong_take_and_says_what_is_short(renders, labelled_take):
+def test_the_judge_refuses_the_wrong_take_and_says_what_is_short(renders, judged, labelled_take):
     # a take shorter than the video cannot have driven it
     batch, _ = six_emotions(onset=0.1, apex=0.1, offset=0.1, gap=0.1)
     other = labelled_take.with_name("other.fctake")
@@ -164,7 +176,7 @@ def test_the_judge_refuses_the_wrong_take_and_says_what_is_short(renders, labell
     lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and str(other) in lines[0] and "not the take" in lines[0]
     # the right take: nothing to say
-    assert not _retrack(renders["rig"], labelled_take)["notes"]
+    assert not judged["rig"]["notes"]
     # a longer take than the video (the video is its first 8.1 s): accepted and said so
     batch, segments = _performance()
     longer = six_emotions(onset=0.25, apex=1.5, offset=0.25, gap=0.3)[0]  # 14.1 s

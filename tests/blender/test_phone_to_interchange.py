@@ -29,10 +29,14 @@ from tests.conftest import ROOT
 CSV = ROOT / "tests" / "data" / "llf_take_alex_rom_3_excerpt60.csv"
 NODE = shutil.which("node")
 FRAMES = [5, 12, 15, 20, 25]
+# one worker runs every Blender version's test, so the core's part (a module fixture) runs once
+pytestmark = pytest.mark.xdist_group("phone")
 
 
 def _cli(blender, *args, cwd):
-    env = {**os.environ, "FACECAST_BLENDER_PYTHON": str(blender.python)}
+    env = dict(os.environ)
+    if blender is not None:
+        env["FACECAST_BLENDER_PYTHON"] = str(blender.python)
     r = subprocess.run([sys.executable, "-m", "facecast", *map(str, args)], capture_output=True,
                        text=True, env=env, cwd=cwd)  # fmt: skip
     assert r.returncode == 0, r.stderr
@@ -53,21 +57,29 @@ def _oracle_weights(take):
     return cols, table, {name: w[:, s] for s, name in enumerate(sc.shapes)}
 
 
-def test_phone_take_to_blend_fbx_usd_glb(blender, tmp_path):
+def _core(*args, cwd):
+    return _cli(None, *args, cwd=cwd)
+
+
+@pytest.fixture(scope="module")
+def phone_take(tmp_path_factory):
+    """The user's walk up to the exports, in the core alone (once for every Blender version):
+    import, bake, three edits on two layers, re-solve with another mapping; the glb, which the
+    core writes. Returns (take, first timecode, the core's oracle)."""
     require_assets()
+    tmp_path = tmp_path_factory.mktemp("phone")
     with open(CSV, newline="") as fh:
         first_timecode = list(csv.reader(fh))[1][0]
     take = tmp_path / "alex.fctake"
-    _cli(blender, "take", "import", CSV, "-o", take, cwd=tmp_path)
+    _core("take", "import", CSV, "-o", take, cwd=tmp_path)
     assert load_take(take).timecode["start"] == first_timecode
-    _cli(blender, "bake", take, cwd=tmp_path)
-    _cli(blender, "edit", "key-insert", take, "--channel", "PJaw.z", "--frame", 15, "--value",
+    _core("bake", take, cwd=tmp_path)
+    _core("edit", "key-insert", take, "--channel", "PJaw.z", "--frame", 15, "--value",
          0.2, "--falloff", 5, cwd=tmp_path)  # fmt: skip
-    _cli(blender, "edit", "layer-add", take, "brows", cwd=tmp_path)
-    _cli(blender, "edit", "key-insert", take, "--channel", "PBrows.z", "--frame", 10, "--value",
+    _core("edit", "layer-add", take, "brows", cwd=tmp_path)
+    _core("edit", "key-insert", take, "--channel", "PBrows.z", "--frame", 10, "--value",
          -0.1, "--layer", "brows", cwd=tmp_path)  # fmt: skip
-    _cli(
-        blender,
+    _core(
         "edit",
         "key-insert",
         take,
@@ -84,7 +96,7 @@ def test_phone_take_to_blend_fbx_usd_glb(blender, tmp_path):
     edited = load_take(take)
 
     # re-solve with another mapping: the capture is the new mapping's, the edits stay on top
-    r = _cli(blender, "bake", take, "-m", "auto", cwd=tmp_path)
+    r = _core("bake", take, "-m", "auto", cwd=tmp_path)
     assert "edit layers kept: edit, brows" in r.stderr
     t = load_take(take)
     assert t.curves.meta["mapping"] == "auto" and edit.layers(t) == edit.layers(edited)
@@ -97,9 +109,16 @@ def test_phone_take_to_blend_fbx_usd_glb(blender, tmp_path):
     )
     assert table[0, cols.index("PJaw.z")] == pytest.approx(fresh.values[0, jaw], abs=1e-5)
 
-    blend, fbx, usd, glb = (tmp_path / f"alex.{x}" for x in ("blend", "fbx", "usd", "glb"))
+    _core("export", take, "-o", take.with_suffix(".glb"), cwd=tmp_path)
+    return take, first_timecode, t, (cols, table, weights)
+
+
+def test_phone_take_to_blend_fbx_usd_glb(blender, phone_take, tmp_path):
+    take, first_timecode, t, (cols, table, weights) = phone_take
+    glb = take.with_suffix(".glb")
+    blend, fbx, usd = (tmp_path / f"alex.{x}" for x in ("blend", "fbx", "usd"))
     _cli(blender, "blend", take, "-o", blend, cwd=tmp_path)
-    for out in (fbx, usd, glb):
+    for out in (fbx, usd):
         _cli(blender, "export", take, "-o", out, cwd=tmp_path)
     assert not [p.name for p in tmp_path.iterdir() if ".part" in p.name]
     job = {"blend": str(blend), "fbx": str(fbx), "glb": str(glb), "frames": FRAMES}

@@ -63,6 +63,13 @@ def render(
     ),
     engine: str = typer.Option("workbench", "--engine", help="workbench, eevee or cycles."),
     size: str = typer.Option("640x480", "--size", help="Width x height in pixels."),
+    samples: int = typer.Option(
+        None,
+        "--samples",
+        help="Anti-aliasing samples per frame: Workbench 0 (none), 1 (FXAA), 5, 8 (default), "
+        "11, 16 or 32; EEVEE (default 64) and Cycles (default 16) any from 1. Fewer render "
+        "faster.",
+    ),
     side_video: Path = typer.Option(
         None, "--side-video", help="The performer's video, shown on the left."
     ),
@@ -76,10 +83,11 @@ def render(
     m = re.fullmatch(r"(\d+)x(\d+)", size)
     if not m or min(int(m[1]), int(m[2])) < 16:
         raise FacecastError(f"--size must be WIDTHxHEIGHT, e.g. 640x480 (not {size!r})")
-    from facecast.app import ENGINES
+    from facecast.app import ENGINES, render_samples
 
     if engine not in ENGINES:
         raise FacecastError(f"--engine must be {', '.join(ENGINES)} (not {engine!r})")
+    render_samples(engine, samples)
     sequence = output.suffix == "" or output.is_dir()
     if not sequence and output.suffix != ".mp4":
         raise FacecastError("the output must end in .mp4 or be a folder", file=str(output))
@@ -92,7 +100,7 @@ def render(
     size_wh = (int(m[1]), int(m[2]))
     with progress_bar("rendering", "frames", quiet or as_json) as update:
         r = render_take(take, output, engine, size_wh, side_video, assets, direct, _gaze(gaze),
-                        progress=update)  # fmt: skip
+                        progress=update, samples=samples)  # fmt: skip
     fps = r["frames"] / r["render_s"] if r["render_s"] else 0.0
     emit(
         as_json,
