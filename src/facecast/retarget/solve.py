@@ -17,12 +17,12 @@ from collections.abc import Callable, Sequence
 from collections.abc import Mapping as MappingType
 
 import numpy as np
-from scipy.optimize import lsq_linear
 
 from facecast.channels import conversion_pairs, get_schema
 from facecast.character.model import FaceModel
 from facecast.errors import MappingError
 from facecast.frames import FrameBatch
+from facecast.retarget.lsq import bounded_lstsq
 from facecast.retarget.mapping import Mapping, load_mapping, parse_mapping
 from facecast.retarget.steps import BoneLinear, LogCompression, Steps
 from facecast.rig import ControlRig, load_rig
@@ -116,8 +116,8 @@ def solve_geometric(
     for done, name in enumerate(names, 1):  # jawLeft/Right: the jaw bone carries them
         target = model.deltas[model.index[name]].astype(np.float64)
         b = np.concatenate([target, np.zeros(2 * nc)])
-        res = lsq_linear(a, b, bounds=(np.zeros(2 * nc), ub), method="bvls", max_iter=500)
-        u = res.x[:nc] - res.x[nc:]
+        x = bounded_lstsq(a, b, np.zeros(2 * nc), ub)
+        u = x[:nc] - x[nc:]
         u[np.abs(u) < threshold] = 0.0
         if np.any(u):
             arkit_rows[name] = u
@@ -241,9 +241,9 @@ def refit(
         b = np.concatenate(
             [model.deltas[model.index[shape]].astype(np.float64), np.zeros(len(cols))]
         )
-        res = lsq_linear(a, b, bounds=(np.zeros(len(cols)), ub[cols]), method="bvls", max_iter=500)
+        x = bounded_lstsq(a, b, np.zeros(len(cols)), ub[cols])
         new = {id(e): [0.0, 0.0, 0.0] for e in rows}
-        for (e, k), u in zip(where, res.x[0::2] - res.x[1::2], strict=True):
+        for (e, k), u in zip(where, x[0::2] - x[1::2], strict=True):
             if abs(u) < threshold:
                 continue
             if e["control"] in gained:  # the step doubles these before the limits
