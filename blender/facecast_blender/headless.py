@@ -1,15 +1,15 @@
 """Headless jobs for ``facecast blend`` and ``facecast render`` (run under the bpy wheel).
 
 ``python -m facecast_blender.headless`` reads a JSON job on stdin — ``{"take", "blend",
-"export", "render", "frames_dir", "still", "stills", "engine", "samples", "size", "side_video",
-"assets", "direct", "gaze"}`` — builds the character with its face board, puts the take on it
-(capture layer + edit layers) and writes the ``.blend``, an FBX or USD file
+"export", "render", "frames_dir", "still", "stills", "engine", "samples", "encoder", "size",
+"side_video", "assets", "direct", "gaze"}`` — builds the character with its face board, puts
+the take on it (capture layer + edit layers) and writes the ``.blend``, an FBX or USD file
 (:mod:`.interchange`), the video, a PNG sequence and/or stills. With ``direct`` the face shapes
 are keyed from the take's tracker weights instead of being driven by the board (head and eyes
 still follow the board); ``gaze`` is ``rotation`` or ``target``; ``samples`` the anti-aliasing
-samples (``facecast.app.SAMPLES``). While rendering it prints a progress line per frame
-(``facecast.blenderjob.PROGRESS``); at the end one JSON line with what it wrote, or one line
-``error: …`` and exits 1.
+samples (``facecast.app.SAMPLES``); ``encoder`` who writes the MP4 (``render.ENCODERS``). While
+rendering it prints a progress line per frame (``facecast.blenderjob.PROGRESS``); at the end one
+JSON line with what it wrote, or one line ``error: …`` and exits 1.
 """
 
 from __future__ import annotations
@@ -73,9 +73,8 @@ def run(job: dict) -> dict:
         out.update(interchange.export(scene, body, arm, job["export"], take.timecode))
     if job.get("render"):
         t = time.perf_counter()
-        video = render.render_video(
-            scene, job["render"], engine, size, job.get("side_video"), _progress, samples
-        )
+        video = render.render_video(scene, job["render"], engine, size, job.get("side_video"),
+                                    _progress, samples, job.get("encoder", "auto"))  # fmt: skip
         out.update(video=str(video), render_s=time.perf_counter() - t)
     if job.get("frames_dir"):  # a PNG sequence
         t = time.perf_counter()

@@ -1,6 +1,8 @@
-"""Render a take to video: frames through Blender's renderer, encoded by the ffmpeg binary of
-``imageio-ffmpeg`` (so no Blender build option matters), optionally beside the performer's video
-— the paper's *rendered* stimuli."""
+"""Render a take to video: frames through Blender's renderer, encoded as H.264 MP4 by the ffmpeg
+binary of ``imageio-ffmpeg`` where it is installed (the command line's bpy environments: the
+judge's figures were measured on its encoding), else by Blender's own FFmpeg output (the
+extension zip carries no ffmpeg binary); optionally beside the performer's video — the paper's
+*rendered* stimuli (that needs ``imageio-ffmpeg``)."""
 
 from __future__ import annotations
 
@@ -218,19 +220,98 @@ def encode(folder: Path, fps: float, output: Path, side_video: str | None = None
     return output
 
 
+def has_ffmpeg() -> bool:
+    """Whether this Blender writes movies itself (its FFmpeg output)."""
+    formats = bpy.types.ImageFormatSettings.bl_rna.properties["file_format"].enum_items
+    return "FFMPEG" in formats.keys()
+
+
+def _imageio_ffmpeg() -> bool:
+    try:
+        import imageio_ffmpeg  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def render_movie(scene, output: Path, engine: str, size, progress=None, samples=None) -> Path:
+    """Render the scene range straight into ``output``, an H.264 MP4 (CRF 20, yuv420p) written
+    by Blender's FFmpeg; the scene's output settings are restored after."""
+    if size[0] % 2 or size[1] % 2:
+        raise FacecastError(f"H.264 needs an even width and height (not {size[0]}x{size[1]})")
+    set_engine(scene, engine)
+    set_samples(scene, engine, samples)
+    if scene.camera is None:
+        frame_face(scene)
+    r, im = scene.render, scene.render.image_settings
+    saved = (r.resolution_x, r.resolution_y, r.resolution_percentage, r.filepath,
+             r.use_file_extension, im.file_format)  # fmt: skip
+    total = scene.frame_end - scene.frame_start + 1
+    done = []
+
+    def after_frame(*_):
+        done.append(1)
+        if progress is not None:
+            progress(len(done), total)
+
+    r.resolution_x, r.resolution_y = size
+    r.resolution_percentage = 100
+    media = getattr(im, "media_type", None)  # 5.0: a video is a media type of its own
+    if media is not None:
+        im.media_type = "VIDEO"
+    im.file_format = "FFMPEG"
+    ff = r.ffmpeg
+    ff.format, ff.codec = "MPEG4", "H264"
+    ff.constant_rate_factor, ff.ffmpeg_preset = "HIGH", "GOOD"
+    ff.audio_codec = "NONE"
+    r.filepath, r.use_file_extension = str(output), False
+    bpy.app.handlers.render_post.append(after_frame)
+    try:
+        bpy.ops.render.render(animation=True)
+    finally:  # a handler left behind keeps Blender from exiting
+        bpy.app.handlers.render_post.remove(after_frame)
+        if media is not None:
+            im.media_type = media
+        (r.resolution_x, r.resolution_y, r.resolution_percentage, r.filepath,
+         r.use_file_extension, im.file_format) = saved  # fmt: skip
+    if len(done) != total or not output.exists():
+        raise FacecastError(f"{output}: Blender rendered {len(done)} of {total} frames")
+    return output
+
+
+#: who encodes a video: ``ffmpeg`` (imageio-ffmpeg's binary, from PNG frames), ``blender``
+#: (Blender's FFmpeg output), or ``auto``: the first where it is installed, else the second
+ENCODERS = ("auto", "ffmpeg", "blender")
+
+
 def render_video(
     scene, output: str, engine: str = "workbench", size=(640, 480), side_video: str | None = None,
-    progress=None, samples=None,
+    progress=None, samples=None, encoder: str = "auto",
 ) -> Path:  # fmt: skip
-    """Render the scene range to ``output`` (.mp4); ``progress(done, total)`` after each frame."""
+    """Render the scene range to ``output`` (.mp4); ``progress(done, total)`` after each frame;
+    ``encoder`` one of :data:`ENCODERS` (a side video needs ``ffmpeg``)."""
     out = Path(output)
     if not out.parent.is_dir():
         raise FacecastError(f"{out.parent}: the output folder does not exist")
+    if encoder not in ENCODERS:
+        raise FacecastError(f"unknown encoder {encoder!r} ({', '.join(ENCODERS)})")
+    if encoder == "auto":
+        encoder = "ffmpeg" if side_video or _imageio_ffmpeg() or not has_ffmpeg() else "blender"
+    if encoder == "ffmpeg" and not _imageio_ffmpeg():
+        why = "beside a video " if side_video else ""
+        raise FacecastError(f"rendering {why}needs imageio-ffmpeg (pip install imageio-ffmpeg)")
+    if encoder == "blender" and (side_video or not has_ffmpeg()):
+        why = "cannot put a video beside" if side_video else "has no FFmpeg output"
+        raise FacecastError(f"this Blender {why}: install imageio-ffmpeg")
+    own = encoder == "blender"
     part = out.with_name(f".{out.name}.part{out.suffix}")
     try:
-        with tempfile.TemporaryDirectory(prefix="facecast-render-") as tmp:
-            render_frames(scene, Path(tmp), engine, size, progress=progress, samples=samples)
-            encode(Path(tmp), scene.render.fps / scene.render.fps_base, part, side_video)
+        if own:
+            render_movie(scene, part, engine, size, progress, samples)
+        else:
+            with tempfile.TemporaryDirectory(prefix="facecast-render-") as tmp:
+                render_frames(scene, Path(tmp), engine, size, progress=progress, samples=samples)
+                encode(Path(tmp), scene.render.fps / scene.render.fps_base, part, side_video)
         os.replace(part, out)  # nothing half-written under the final name
     finally:
         part.unlink(missing_ok=True)

@@ -8,6 +8,7 @@ import pytest
 
 from facecast.anim.ops import sampled_table
 from facecast.demo.performance import six_emotions
+from facecast.errors import FacecastError
 from facecast.pipeline import bake_take
 from facecast.takes import Take, load_take
 from tests.blender.conftest import require_assets, run_code
@@ -97,6 +98,46 @@ def test_render_writes_an_mp4(blender, tiny_take, tmp_path):
                 "--samples", "1", "--side-video", str(out))  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     assert _size(blender, side) == [192, 72] and _size(blender, out) == [96, 72]
+
+
+def test_blenders_own_ffmpeg_writes_the_mp4(blender, tiny_take, tmp_path, monkeypatch):
+    """``encoder: blender`` (what the extension zip, which carries no ffmpeg binary, uses): the
+    MP4 written by Blender's FFmpeg holds every frame, each close to the same frame rendered as
+    PNG (oracle: the PNG sequence, decoded by Pillow; the MP4 by imageio-ffmpeg)."""
+    from PIL import Image
+
+    from facecast.blenderjob import run_job
+
+    monkeypatch.setenv("FACECAST_BLENDER_PYTHON", str(blender.python))
+    job = {"take": str(tiny_take), "size": [96, 72], "samples": 1}
+    seen = []
+    video = tmp_path / "own.mp4"
+    r = run_job({**job, "render": str(video), "encoder": "blender"},
+                progress=lambda done, total: seen.append(done))  # fmt: skip
+    assert r["video"] == str(video) and video.read_bytes()[4:8] == b"ftyp"
+    assert seen == list(range(1, r["frames"] + 1)) and not list(tmp_path.glob(".*part*"))
+    run_job({**job, "frames_dir": str(tmp_path / "png")})
+    frames = tmp_path / "frames.npy"
+    run_code(
+        blender.python,
+        "import imageio_ffmpeg, json, sys, numpy as np; "
+        "r = imageio_ffmpeg.read_frames(sys.argv[1]); m = next(r); w, h = m['size']; "
+        "a = np.stack([np.frombuffer(f, np.uint8).reshape(h, w, 3) for f in r]); "
+        "np.save(sys.argv[2], a); print(json.dumps({}))",
+        video,
+        frames,
+    )
+    got = np.load(frames).astype(float)
+    pngs = sorted((tmp_path / "png").iterdir())
+    assert got.shape == (len(pngs), 72, 96, 3) and len(pngs) == r["frames"]
+    for i in (0, len(pngs) // 2, len(pngs) - 1):
+        want = np.asarray(Image.open(pngs[i]).convert("RGB"), float)
+        assert np.abs(got[i] - want).mean() < 4.0, i  # lossy H.264 at CRF 20, 0–255
+    # asked for where it cannot: one line, nothing written
+    with pytest.raises(FacecastError, match="cannot put a video beside"):
+        run_job({**job, "render": str(tmp_path / "side.mp4"), "encoder": "blender",
+                 "side_video": str(video)})  # fmt: skip
+    assert not (tmp_path / "side.mp4").exists()
 
 
 def _size(blender, video):
