@@ -80,9 +80,11 @@ $(NODE_STAMP): tools/node/package.json
 	cd tools/node && npm install --no-audit --no-fund --silent
 	touch $(NODE_STAMP)
 
-# The Blender extension zip (bundled wheels + packed CC0 face data), built and validated by
+# The Blender extension zips (bundled wheels + packed CC0 face data), built and validated by
 # Blender's own extension tool from the bpy wheel.
-ADDON := dist/facecast_blender-$(shell sed -n 's/^version = "\(.*\)"/\1/p' pyproject.toml).zip
+# (one zip per platform — Windows x64, macOS arm64 and x64, Linux x64 — built together; the Linux
+# one stands for all four)
+ADDON := dist/facecast_blender-$(shell sed -n 's/^version = "\(.*\)"/\1/p' pyproject.toml)-linux-x64.zip
 
 addon: $(ADDON)
 

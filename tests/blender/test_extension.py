@@ -15,28 +15,35 @@ def test_register_unregister_twice_leaves_nothing_behind(blender):
 
 
 def test_the_extension_zip_installs_and_brings_its_own_core(blender, tmp_path):
-    """What a user does: install dist/facecast_blender-<version>.zip (``make addon``) into a
-    clean Blender user folder; it enables, runs on its bundled wheels and packed face data."""
+    """What a user does: install dist/facecast_blender-<version>-linux-x64.zip (``make addon``)
+    into a clean Blender user folder; it enables, runs on its bundled wheels and packed face
+    data."""
     import tomllib
 
     from tests.conftest import ROOT
 
     version = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["version"]
-    zip_path = ROOT / "dist" / f"facecast_blender-{version}.zip"
+    zip_path = ROOT / "dist" / f"facecast_blender-{version}-linux-x64.zip"
     if not zip_path.exists():
         import pytest
 
         pytest.skip("the extension zip is not built (make addon)")
+    video = tmp_path / "out.mp4"
     out = blender(
         "blender_install.py",
-        {"zip": str(zip_path)},
+        # what the zip leaves out is made unimportable, as in a user's Blender
+        {"zip": str(zip_path), "video": str(video),
+         "absent": ["scipy", "imageio_ffmpeg", "typer", "rich", "numba", "mediapipe"]},
         env={"BLENDER_USER_RESOURCES": str(tmp_path / "user")},
-    )
+    )  # fmt: skip
     assert out["installed"] == ["FINISHED"] and out["enabled"]
     assert {"build_character", "live_start", "render"} <= set(out["operators"])
     assert out["shape_keys"] == 40 and out["assets"] == "packed"
     assert out["core_from"].startswith(str(tmp_path / "user"))  # the bundled wheel, not ours
     assert out["after_disable"] is False
+    # rendered by Blender's FFmpeg (no ffmpeg binary in the zip), no left-out module loaded
+    assert out["render"] == ["FINISHED"] and video.read_bytes()[4:8] == b"ftyp"
+    assert out["absent_loaded"] == []
 
 
 def test_one_default_mapping_in_the_core_the_cli_and_the_extension(blender):
