@@ -16,6 +16,8 @@ BLENDER_PY   := $(BLENDER_VENV)/bin/python
 BLENDER_STAMP := $(BLENDER_VENV)/.installed
 BLENDER5_VENV := .venv-blender5
 BLENDER5_STAMP := $(BLENDER5_VENV)/.installed
+BLENDER42_VENV := .venv-blender42
+BLENDER42_STAMP := $(BLENDER42_VENV)/.installed
 # what the extension needs inside Blender besides bpy: the core (editable here; bundled as a wheel
 # by `make addon`), the CC0 character data and the ffmpeg binary for rendering
 BLENDER_EXTRAS := -e . imageio-ffmpeg
@@ -51,23 +53,25 @@ chromium:
 			apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
 		else echo "chromium is not installed and this is not root: browser tests will be skipped"; fi; }
 
-# Blender as a Python module, in its own environment (bpy pins its own numpy): the Blender tests
-# run their scripts with it, so the core environment stays free of bpy.
-blender-env: $(BLENDER_STAMP) $(BLENDER5_STAMP)
+# Blender as a Python module, in environments of its own (bpy pins its own numpy): the Blender
+# tests run their scripts with each, so the core environment stays free of bpy.
+blender-env: $(BLENDER_STAMP) $(BLENDER5_STAMP) $(BLENDER42_STAMP)
 
-# one recipe for both environments, the bpy version the only difference; bpy itself installs in
-# both at once, the core (an editable install, which writes src/*.egg-info) one environment after
-# the other
+# one recipe for the three environments (Blender 4.2 LTS, 4.5 LTS, 5.0), the bpy version the only
+# difference; bpy itself installs in all at once, the core (an editable install, which writes
+# src/*.egg-info) one environment after the other
 BPY_$(BLENDER_VENV) := 4.5
 BPY_$(BLENDER5_VENV) := 5.0
-$(BLENDER_VENV)/.bpy $(BLENDER5_VENV)/.bpy: Makefile
+BPY_$(BLENDER42_VENV) := 4.2
+$(BLENDER_VENV)/.bpy $(BLENDER5_VENV)/.bpy $(BLENDER42_VENV)/.bpy: Makefile
 	test -x $(@D)/bin/python || $(PYTHON) -m venv $(@D)
 	$(@D)/bin/python $(PIP) "bpy==$(BPY_$(@D)).*"
 	touch $@
 
 $(BLENDER_STAMP): $(BLENDER_VENV)/.bpy $(STAMP)
 $(BLENDER5_STAMP): $(BLENDER5_VENV)/.bpy $(BLENDER_STAMP)
-$(BLENDER_STAMP) $(BLENDER5_STAMP): pyproject.toml
+$(BLENDER42_STAMP): $(BLENDER42_VENV)/.bpy $(BLENDER5_STAMP)
+$(BLENDER_STAMP) $(BLENDER5_STAMP) $(BLENDER42_STAMP): pyproject.toml
 	$(@D)/bin/python $(PIP) $(BLENDER_EXTRAS)
 	$(@D)/bin/python $(PIP) --no-deps anny==0.6.2
 	echo "$(CURDIR)/blender" > "$$($(@D)/bin/python -c 'import sysconfig; print(sysconfig.get_path("purelib"))')/facecast-blender.pth"
@@ -113,4 +117,4 @@ bench: $(STAMP) blender-env
 	$(PY) benchmarks/retrack.py
 
 clean:
-	rm -rf $(VENV) $(BLENDER_VENV) $(BLENDER5_VENV) build dist src/*.egg-info .pytest_cache .ruff_cache
+	rm -rf $(VENV) $(BLENDER_VENV) $(BLENDER5_VENV) $(BLENDER42_VENV) build dist src/*.egg-info .pytest_cache .ruff_cache

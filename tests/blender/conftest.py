@@ -1,5 +1,6 @@
-"""Blender tests run their scripts under the real bpy wheels — Blender 4.5 LTS in
-``.venv-blender`` and 5.0 in ``.venv-blender5`` (``make blender-env``) — once per version; a
+"""Blender tests run their scripts under the real bpy wheels — Blender 4.2 LTS in
+``.venv-blender42``, 4.5 LTS in ``.venv-blender`` and 5.0 in ``.venv-blender5`` (``make
+blender-env``) — once per version; a
 version whose environment is absent is skipped cleanly (the core tests never need bpy)."""
 
 from __future__ import annotations
@@ -14,6 +15,9 @@ import pytest
 from tests.conftest import ROOT
 
 VERSIONS = {
+    "4.2": Path(
+        os.environ.get("FACECAST_BLENDER42_PYTHON", ROOT / ".venv-blender42" / "bin" / "python")
+    ),
     "4.5": Path(
         os.environ.get("FACECAST_BLENDER_PYTHON", ROOT / ".venv-blender" / "bin" / "python")
     ),

@@ -152,35 +152,48 @@ def _size(blender, video):
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 
-@pytest.mark.parametrize(
-    ("args", "message"),
-    [
-        (["render", "{take}", "-o", "{tmp}/x.avi"], "must end in .mp4"),
-        (["render", "{take}", "-o", "{tmp}/x.mp4", "--size", "big"], "--size must be"),
-        (["render", "{take}", "-o", "{tmp}/x.mp4", "--engine", "povray"], "--engine must be"),
-        (
-            ["render", "{take}", "-o", "{tmp}/x.mp4", "--samples", "7"],
-            "--samples for workbench must be one of 0, 1, 5, 8, 11, 16 or 32",
-        ),
-        (
-            ["render", "{take}", "-o", "{tmp}/x.mp4", "--engine", "cycles", "--samples", "0"],
-            "--samples for cycles must be a count from 1",
-        ),
-        (["blend", "{tmp}/missing.fctake", "-o", "{tmp}/x.blend"], "no such take"),
-        (["blend", "{raw}", "-o", "{tmp}/x.blend"], "no curves yet"),
-        (["blend", "{take}", "-o", "{tmp}/nowhere/x.blend"], "output folder does not exist"),
-    ],
-)
-def test_bad_input_is_one_line_and_writes_nothing(blender, short_take, tmp_path, args, message):
+BAD = [  # (arguments, what the one line says, whether Blender is reached)
+    (["render", "{take}", "-o", "{tmp}/x.avi"], "must end in .mp4", False),
+    (["render", "{take}", "-o", "{tmp}/x.mp4", "--size", "big"], "--size must be", False),
+    (["render", "{take}", "-o", "{tmp}/x.mp4", "--engine", "povray"], "--engine must be", False),
+    (["render", "{take}", "-o", "{tmp}/x.mp4", "--samples", "7"],
+     "--samples for workbench must be one of 0, 1, 5, 8, 11, 16 or 32", False),
+    (["render", "{take}", "-o", "{tmp}/x.mp4", "--engine", "cycles", "--samples", "0"],
+     "--samples for cycles must be a count from 1", False),
+    (["blend", "{tmp}/missing.fctake", "-o", "{tmp}/x.blend"], "no such take", False),
+    (["blend", "{raw}", "-o", "{tmp}/x.blend"], "no curves yet", True),
+    (["blend", "{take}", "-o", "{tmp}/nowhere/x.blend"], "output folder does not exist", True),
+]  # fmt: skip
+
+
+def _bad_input(python, take, tmp_path, args, message):
+    import os
+    import sys
+
     raw = tmp_path / "raw.fctake"
     batch, _ = six_emotions(onset=0.1, apex=0.1, offset=0.1, gap=0.1)
     Take.from_frames(batch).save(raw)
-    fill = {"take": str(short_take), "tmp": str(tmp_path), "raw": str(raw)}
-    proc = _cli(blender, *[a.format(**fill) for a in args])
+    fill = {"take": str(take), "tmp": str(tmp_path), "raw": str(raw)}
+    env = {**os.environ, "FACECAST_BLENDER_PYTHON": str(python)}
+    proc = subprocess.run([sys.executable, "-m", "facecast", *[a.format(**fill) for a in args]],
+                          capture_output=True, text=True, env=env)  # fmt: skip
     assert proc.returncode == 1
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and message in lines[0] and "Traceback" not in proc.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["raw.fctake"]
+
+
+@pytest.mark.parametrize(("args", "message"), [b[:2] for b in BAD if b[2]])
+def test_bad_input_is_one_line_and_writes_nothing(blender, short_take, tmp_path, args, message):
+    """What the Blender job itself refuses, under every version."""
+    _bad_input(blender.python, short_take, tmp_path, args, message)
+
+
+@pytest.mark.parametrize(("args", "message"), [b[:2] for b in BAD if not b[2]])
+def test_bad_arguments_are_one_line_before_blender_starts(short_take, tmp_path, args, message):
+    """What the command line refuses before any Blender runs (once: no version is involved;
+    the Blender named does not exist, so reaching it would fail differently)."""
+    _bad_input(tmp_path / "no-blender" / "python", short_take, tmp_path, args, message)
 
 
 def test_the_scene_has_painted_skin_brows_and_eyes(blender, short_take, tmp_path):
