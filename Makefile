@@ -87,12 +87,13 @@ $(NODE_STAMP): tools/node/package.json
 # The Blender extension zips (bundled wheels + packed CC0 face data), built and validated by
 # Blender's own extension tool from the bpy wheel.
 # (one zip per platform — Windows x64, macOS arm64 and x64, Linux x64 — built together; the Linux
-# one stands for all four)
+# one stands for all four); after the last editable install, as it builds the core's wheel in
+# the tree too
 ADDON := dist/facecast_blender-$(shell sed -n 's/^version = "\(.*\)"/\1/p' pyproject.toml)-linux-x64.zip
 
 addon: $(ADDON)
 
-$(ADDON): $(STAMP) $(BLENDER_STAMP) pyproject.toml $(wildcard blender/facecast_blender/*) $(shell find src/facecast -name "*.py" -o -name "*.json")
+$(ADDON): $(STAMP) $(BLENDER_STAMP) $(BLENDER42_STAMP) pyproject.toml $(wildcard blender/facecast_blender/*) $(shell find src/facecast -name "*.py" -o -name "*.json")
 	$(PY) tools/build_addon.py --blender-python $(BLENDER_PY)
 
 # The README's pictures: a frame rendered headless through the bpy wheel, and the panels drawn

@@ -274,7 +274,10 @@ class FACECAST_OT_simplify(_CoreOperator, bpy.types.Operator):
     bl_idname = "facecast.simplify"
     bl_label = "Simplify"
     bl_options = {"REGISTER", "UNDO"}
-    max_error: FloatProperty(name="Max error", default=0.002, min=1e-6, precision=4)
+    max_error: FloatProperty(
+        name="Max error", default=0.002, min=1e-6, precision=4,
+        description="Largest deviation, rig units (default: the scene's Max error setting)",
+    )  # fmt: skip
 
     @classmethod
     def poll(cls, context):
@@ -284,7 +287,10 @@ class FACECAST_OT_simplify(_CoreOperator, bpy.types.Operator):
         from facecast.pipeline import simplify_take
 
         s = _settings(context)
-        r = simplify_take(bpy.path.abspath(s.take_path), self.max_error, align=s.align)
+        # the scene's setting unless the caller gave one (the panel and Python alike)
+        given = self.properties.is_property_set("max_error")
+        max_error = self.max_error if given else s.max_error
+        r = simplify_take(bpy.path.abspath(s.take_path), max_error, align=s.align)
         load_take_on_board(context, r.path)
         self.report(
             {"INFO"},

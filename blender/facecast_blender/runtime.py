@@ -57,7 +57,22 @@ def _tick():
     board = settings.board
     if pose.values is not None and settings.preview and board is not None:
         animate.apply_pose(board, dict(zip(pose.channels, pose.values.tolist(), strict=True)))
+    _state["ticks"] = _state.get("ticks", 0) + 1
+    if _state["ticks"] % REDRAW_EVERY == 0:
+        _redraw()
     return INTERVAL
+
+
+#: the sidebar's status and the recording counter are redrawn every this many ticks (~10 Hz):
+#: Blender redraws a panel by itself only when the mouse moves over it
+REDRAW_EVERY = 6
+
+
+def _redraw() -> None:
+    for window in bpy.context.window_manager.windows:  # none when headless
+        for area in window.screen.areas:
+            if area.type in {"VIEW_3D", "DOPESHEET_EDITOR"}:
+                area.tag_redraw()
 
 
 @bpy.app.handlers.persistent

@@ -53,6 +53,15 @@ class FACECAST_PT_live(_Panel, bpy.types.Panel):
         row.label(text="calibrated" if s.calibrated else "")
 
 
+def recording_text(settings, session, fps: float) -> str | None:
+    """What the Record panel shows while recording: the frames so far and their length at the
+    tracker's rate (redrawn by the live timer, so it advances as frames arrive)."""
+    if session is None or not session.recording:
+        return None
+    rate = settings.rate or fps
+    return f"{settings.recorded} frames, {settings.recorded / max(rate, 1e-6):.1f} s"
+
+
 class FACECAST_PT_record(_Panel, bpy.types.Panel):
     bl_label = "Record"
 
@@ -62,9 +71,9 @@ class FACECAST_PT_record(_Panel, bpy.types.Panel):
         row = col.row(align=True)
         row.operator("facecast.record_start", icon="REC")
         row.operator("facecast.record_stop", icon="SNAP_FACE")
-        session = runtime.session()
-        if session is not None and session.recording:
-            col.label(text=f"Recording: {s.recorded} frames")
+        text = recording_text(s, runtime.session(), context.scene.render.fps)
+        if text:
+            col.label(text=text, icon="REC")
         col.prop(s, "use_range")
         sub = col.column()
         sub.active = s.use_range
@@ -86,7 +95,7 @@ class FACECAST_PT_edit(_Panel, bpy.types.Panel):
         row = col.row(align=True)
         row.prop(s, "max_error")
         row.prop(s, "align")
-        col.operator("facecast.simplify", icon="IPO_BEZIER").max_error = s.max_error
+        col.operator("facecast.simplify", icon="IPO_BEZIER")  # with the scene's Max error
         col.operator("facecast.resolve", icon="FILE_REFRESH")
         col.separator()
         col.label(text="Calibration")

@@ -53,6 +53,13 @@ port = runtime.session().receiver.port
 batch, _ = six_emotions()
 
 
+def _recording_label():
+    """The Record panel's text, as the sidebar draws it."""
+    from facecast_blender import ui
+
+    return ui.recording_text(s, runtime.session(), bpy.context.scene.render.fps)
+
+
 def stream(frames, speed=6.0):
     t = threading.Thread(
         target=send_frames, args=(frames, "livelinkface", port), kwargs={"speed": speed}
@@ -61,11 +68,18 @@ def stream(frames, speed=6.0):
     return t
 
 
-def pump(thread=None, seconds=0.0):
-    """Run the UI timer until the sender is done (and a bit more)."""
+def pump(thread=None, seconds=0.0, watch=None):
+    """Run the UI timer until the sender is done (and a bit more); with ``watch``, note what the
+    panel shows every 0.25 s meanwhile: the frames recorded and the board's pose (the preview)."""
     end = time.time() + seconds
+    seen = time.time()
     while (thread is not None and thread.is_alive()) or time.time() < end:
         runtime._tick()
+        if watch is not None and time.time() - seen >= 0.25:
+            seen = time.time()
+            pose = [round(v, 6) for pb in board.pose.bones for v in pb.location]
+            watch.append({"recorded": s.recorded, "status": s.status, "pose": pose,
+                          "label": _recording_label()})  # fmt: skip
         time.sleep(0.01)
     for _ in range(5):
         runtime._tick()
@@ -82,7 +96,8 @@ out["preview"] = {
 mark("record_start")
 assert bpy.ops.facecast.record_start() == {"FINISHED"}
 sender = stream(batch)
-pump(sender, 0.2)
+out["during_recording"] = []
+pump(sender, 0.2, out["during_recording"])
 out["recorded_frames"] = s.recorded
 mark("record_stop")
 assert bpy.ops.facecast.record_stop() == {"FINISHED"}, "record_stop"
@@ -102,11 +117,17 @@ out["take"] = {
     "frame_end": scene.frame_end,
 }
 mark("simplify")
-assert bpy.ops.facecast.simplify(max_error=0.002) == {"FINISHED"}
+# called from Python with no argument, as from the panel: the scene's Max error holds
+from facecast.anim.ops import simplified  # noqa: E402
+
+s.max_error = 0.005
+expect = {e: simplified(load_take(take_path), e, s.align).keys_after for e in (0.002, 0.005)}
+assert bpy.ops.facecast.simplify() == {"FINISHED"}
 capture = adt.nla_tracks["facecast capture"].strips[0].action
 out["simplified_keys"] = sum(
     len(fc.keyframe_points) for fc in bridge.fcurves_for_action(board, capture)
 )
+out["simplify_scene_setting"] = {"keys": load_take(take_path).curves.keys, "expect": expect}
 
 s.db_path = str(folder / "gesticon.sqlite")
 s.clip_name, s.clip_emotion, s.clip_tags = "six emotions", "mixed", "demo, test"

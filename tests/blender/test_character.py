@@ -1,6 +1,6 @@
 """The character in Blender: built from the CC0 data, driven by a take recorded over loopback;
 what Blender evaluates is what the core computes; the scene survives a save and reopen; a long
-take goes into the action in bulk (Blender 4.5 and 5.0)."""
+take goes into the action in bulk (Blender 4.2, 4.5 and 5.0)."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""``facecast blend`` and ``facecast render`` through the bpy wheels (4.5 and 5.0)."""
+"""``facecast blend`` and ``facecast render`` through the bpy wheels (4.2, 4.5 and 5.0)."""
 
 import json
 import subprocess

@@ -1,4 +1,4 @@
-"""The extension's life cycle and its operators, under the real bpy wheels (4.5 and 5.0)."""
+"""The extension's life cycle and its operators, under the real bpy wheels (4.2, 4.5 and 5.0)."""
 
 
 def test_register_unregister_twice_leaves_nothing_behind(blender):

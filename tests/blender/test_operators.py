@@ -24,9 +24,21 @@ def test_capture_edit_store_and_render_through_the_operators(blender, assets, tm
     assert out["preview"]["status"] == "live" and out["preview"]["moved"] > 0.01
     # every frame of the 817-frame performance recorded, baked at 30 fps and put on the board
     assert out["recorded_frames"] == 817 and out["take"]["frames"] == 817
+    # while recording (before Stop), every 0.25 s: the counter and the preview advance
+    during = out["during_recording"]
+    counts = [d["recorded"] for d in during]
+    assert len(during) >= 4 and all(d["status"] == "recording" for d in during)
+    assert counts == sorted(counts) and counts[0] < counts[-1] <= 817
+    assert len(set(counts)) >= 3 and 0 < counts[len(counts) // 2] < 817
+    assert len({tuple(d["pose"]) for d in during}) >= 3  # the face board moves meanwhile
+    assert during[-1]["label"].startswith(f"{counts[-1]} frames, ")
     assert out["take"]["capture_fcurves"] == 39 and out["take"]["blend_type"] == "COMBINE"
     assert out["take"]["edit_action"].endswith(" edit") and out["take"]["frame_end"] > 300
     assert out["simplified_keys"] < out["take"]["capture_keys"] / 5
+    # Simplify called from Python with no argument took the scene's Max error (0.005): its key
+    # count is the core's at 0.005, not at the operator's own default 0.002
+    sim = out["simplify_scene_setting"]
+    assert sim["keys"] == sim["expect"]["0.005"] < sim["expect"]["0.002"]
     assert out["clips"] == ["six emotions"]
     assert out["insert"]["after"] != out["insert"]["before"]
     assert out["row"] and out["row"][0]["control"] == "PJaw" and out["row"][0]["offset"][2] > 0
