@@ -38,8 +38,17 @@ class FacecastClip(bpy.types.PropertyGroup):
 
 class FacecastSettings(bpy.types.PropertyGroup):
     # character and rig
-    rig: EnumProperty(name="Rig", items=RIGS, default="mhx-panel")
-    board: PointerProperty(name="Face board", type=bpy.types.Object)
+    rig: EnumProperty(
+        name="Rig",
+        items=RIGS,
+        default="mhx-panel",
+        description="The facial control rig the board is built for",
+    )
+    board: PointerProperty(
+        name="Face board",
+        type=bpy.types.Object,
+        description="The armature whose sliders the take drives",
+    )
     body: PointerProperty(name="Body", type=bpy.types.Object)
     mapping: StringProperty(
         name="Mapping",
@@ -53,9 +62,17 @@ class FacecastSettings(bpy.types.PropertyGroup):
         description="How the eyes follow a take",
     )
     # live
-    source: EnumProperty(name="Source", items=SOURCES, default="livelinkface")
+    source: EnumProperty(
+        name="Source", items=SOURCES, default="livelinkface", description="The tracker to receive"
+    )
     host: StringProperty(name="Host", default="127.0.0.1", description="Interface to listen on")
-    port: IntProperty(name="Port", default=11111, min=0, max=65535)
+    port: IntProperty(
+        name="Port",
+        default=11111,
+        min=0,
+        max=65535,
+        description="UDP or TCP port the tracker sends to",
+    )
     allow: StringProperty(
         name="Allow",
         default="",
@@ -82,32 +99,69 @@ class FacecastSettings(bpy.types.PropertyGroup):
         default=False,
         description="Replace only the frame range of the loaded take",
     )
-    punch_start: IntProperty(name="From", default=1)
-    punch_end: IntProperty(name="To", default=100)
-    region: EnumProperty(name="Region", items=REGIONS, default="ALL")
+    punch_start: IntProperty(name="From", default=1, description="First frame replaced")
+    punch_end: IntProperty(name="To", default=100, description="Last frame replaced")
+    region: EnumProperty(
+        name="Region",
+        items=REGIONS,
+        default="ALL",
+        description="The part of the face the punch-in replaces",
+    )
     blend: IntProperty(
         name="Blend", default=5, min=0, description="Frames of crossfade at each end"
     )
     # the take on the board
-    take_path: StringProperty(name="Take", subtype="FILE_PATH")
-    max_error: FloatProperty(name="Max error", default=0.002, min=1e-6, precision=4)
-    align: BoolProperty(name="Align axes", default=True)
+    take_path: StringProperty(
+        name="Take", subtype="FILE_PATH", description="The take file (.fctake) on the board"
+    )
+    max_error: FloatProperty(
+        name="Max error",
+        default=0.002,
+        min=1e-6,
+        precision=4,
+        description="Simplify: the largest deviation allowed, rig units",
+    )
+    align: BoolProperty(
+        name="Align axes",
+        default=True,
+        description="Simplify: keys of a control's axes at the same frames",
+    )
     # Gesticon
-    db_path: StringProperty(name="Database", subtype="FILE_PATH", description="Empty: the default")
-    search_text: StringProperty(name="Search")
+    db_path: StringProperty(
+        name="Library",
+        subtype="FILE_PATH",
+        description="The Gesticon clip library (empty: the default one)",
+    )
+    search_text: StringProperty(
+        name="Search", description="Words in a clip's name, tags or emotion"
+    )
     clips: CollectionProperty(type=FacecastClip)
     clip_index: IntProperty()
-    clip_name: StringProperty(name="Name")
-    clip_category: StringProperty(name="Category", default="emotion")
-    clip_emotion: StringProperty(name="Emotion")
+    clip_name: StringProperty(name="Name", description="The clip's name in the library")
+    clip_category: StringProperty(
+        name="Category",
+        default="emotion",
+        description="emotion, gesture, gloss, viseme, expression or other",
+    )
+    clip_emotion: StringProperty(name="Emotion", description="The emotion the clip shows, if any")
     clip_tags: StringProperty(name="Tags", description="Comma-separated")
-    clip_performer: StringProperty(name="Performer")
+    clip_performer: StringProperty(name="Performer", description="Who performed it")
     # calibration
-    source_shape: StringProperty(name="Source shape", description="Tracker channel to calibrate")
+    source_shape: StringProperty(
+        name="Source shape", description="Tracker channel whose mapping row the pose stores"
+    )
     # render
-    engine: EnumProperty(name="Engine", items=ENGINES, default="workbench")
-    render_path: StringProperty(name="Video", subtype="FILE_PATH", default="//facecast.mp4")
-    side_video: StringProperty(name="Performer video", subtype="FILE_PATH")
+    engine: EnumProperty(
+        name="Engine", items=ENGINES, default="workbench", description="Render engine"
+    )
+    render_path: StringProperty(
+        name="Video", subtype="FILE_PATH", default="//facecast.mp4", description="The MP4 to write"
+    )
+    side_video: StringProperty(
+        name="Performer video",
+        subtype="FILE_PATH",
+        description="The performer's video, shown on the left of the render (needs imageio-ffmpeg)",
+    )
 
 
 CLASSES = (FacecastClip, FacecastSettings)

@@ -13,19 +13,32 @@ class _Panel:
     bl_category = "facecast"
 
 
+#: a field's label takes this share of the sidebar's width; labels are at most one word so they
+#: fit the default width (tests/blender/test_panels.py measures them with Blender's UI font);
+#: the property's full description is its tooltip
+LABEL_SHARE = 0.36
+
+
+def field(layout, data, prop: str, label: str) -> None:
+    """``label`` on the left, the property's field (no label of its own) on the right."""
+    split = layout.split(factor=LABEL_SHARE, align=True)
+    split.label(text=label)
+    split.prop(data, prop, text="")
+
+
 class FACECAST_PT_character(_Panel, bpy.types.Panel):
     bl_label = "Character"
 
     def draw(self, context):
         s = context.scene.facecast
         col = self.layout.column()
-        col.prop(s, "rig")
+        field(col, s, "rig", "Rig")
         row = col.row(align=True)
-        row.operator("facecast.build_character", icon="USER")
-        row.operator("facecast.attach_board", icon="LINKED")
-        col.prop(s, "board")
-        col.prop(s, "mapping")
-        col.prop(s, "gaze")
+        row.operator("facecast.build_character", icon="USER", text="Build")
+        row.operator("facecast.attach_board", icon="LINKED", text="Attach")
+        field(col, s, "board", "Board")
+        field(col, s, "mapping", "Mapping")
+        field(col, s, "gaze", "Gaze")
 
 
 class FACECAST_PT_live(_Panel, bpy.types.Panel):
@@ -34,23 +47,21 @@ class FACECAST_PT_live(_Panel, bpy.types.Panel):
     def draw(self, context):
         s = context.scene.facecast
         col = self.layout.column()
-        col.prop(s, "source")
+        field(col, s, "source", "Source")
+        field(col, s, "host", "Host")
+        field(col, s, "port", "Port")
+        field(col, s, "allow", "Allow")
+        field(col, s, "follow", "Follow")
         row = col.row(align=True)
-        row.prop(s, "host")
-        row.prop(s, "port")
-        col.prop(s, "allow")
-        col.prop(s, "follow")
-        row = col.row(align=True)
-        row.operator("facecast.live_start", icon="PLAY")
-        row.operator("facecast.live_stop", icon="PAUSE")
+        row.operator("facecast.live_start", icon="PLAY", text="Start")
+        row.operator("facecast.live_stop", icon="PAUSE", text="Stop")
         col.prop(s, "preview")
         box = col.box()
         box.label(text=f"Status: {s.status}")
         box.label(text=f"Rate: {s.rate:.1f} fps   Tracked: {'yes' if s.tracked else 'no'}")
         box.label(text=f"Errors: {s.errors}   Latency: {s.latency_ms:.1f} ms")
-        row = col.row(align=True)
-        row.operator("facecast.calibrate_neutral", icon="MOD_SMOOTH")
-        row.label(text="calibrated" if s.calibrated else "")
+        box.label(text=f"Neutral: {'set' if s.calibrated else 'not set'}")
+        col.operator("facecast.calibrate_neutral", icon="MOD_SMOOTH", text="Capture Neutral")
 
 
 def recording_text(settings, session, fps: float) -> str | None:
@@ -69,8 +80,8 @@ class FACECAST_PT_record(_Panel, bpy.types.Panel):
         s = context.scene.facecast
         col = self.layout.column()
         row = col.row(align=True)
-        row.operator("facecast.record_start", icon="REC")
-        row.operator("facecast.record_stop", icon="SNAP_FACE")
+        row.operator("facecast.record_start", icon="REC", text="Record")
+        row.operator("facecast.record_stop", icon="SNAP_FACE", text="Stop")
         text = recording_text(s, runtime.session(), context.scene.render.fps)
         if text:
             col.label(text=text, icon="REC")
@@ -80,7 +91,7 @@ class FACECAST_PT_record(_Panel, bpy.types.Panel):
         row = sub.row(align=True)
         row.prop(s, "punch_start")
         row.prop(s, "punch_end")
-        sub.prop(s, "region")
+        field(sub, s, "region", "Region")
         sub.prop(s, "blend")
 
 
@@ -90,19 +101,18 @@ class FACECAST_PT_edit(_Panel, bpy.types.Panel):
     def draw(self, context):
         s = context.scene.facecast
         col = self.layout.column()
-        col.prop(s, "take_path")
-        col.operator("facecast.load_take", icon="FILE_FOLDER")
-        row = col.row(align=True)
-        row.prop(s, "max_error")
-        row.prop(s, "align")
-        col.operator("facecast.simplify", icon="IPO_BEZIER")  # with the scene's Max error
-        col.operator("facecast.resolve", icon="FILE_REFRESH")
+        field(col, s, "take_path", "Take")
+        col.operator("facecast.load_take", icon="FILE_FOLDER", text="Load Take")
+        field(col, s, "max_error", "Max error")
+        col.prop(s, "align")
+        col.operator("facecast.simplify", icon="IPO_BEZIER", text="Simplify")  # the scene's error
+        col.operator("facecast.resolve", icon="FILE_REFRESH", text="Re-solve")
         col.separator()
         col.label(text="Calibration")
-        col.prop(s, "source_shape")
+        field(col, s, "source_shape", "Channel")
         row = col.row(align=True)
-        row.operator("facecast.store_row", icon="POSE_HLT")
-        row.operator("facecast.solve_mapping", icon="AUTO")
+        row.operator("facecast.store_row", icon="POSE_HLT", text="Store Row")
+        row.operator("facecast.solve_mapping", icon="AUTO", text="Solve")
 
 
 class FACECAST_UL_clips(bpy.types.UIList):
@@ -119,19 +129,19 @@ class FACECAST_PT_gesticon(_Panel, bpy.types.Panel):
     def draw(self, context):
         s = context.scene.facecast
         col = self.layout.column()
-        col.prop(s, "db_path")
+        field(col, s, "db_path", "Library")
         row = col.row(align=True)
         row.prop(s, "search_text", text="")
         row.operator("facecast.gesticon_search", icon="VIEWZOOM", text="")
         col.template_list("FACECAST_UL_clips", "", s, "clips", s, "clip_index", rows=4)
-        col.operator("facecast.gesticon_insert", icon="IMPORT")
+        col.operator("facecast.gesticon_insert", icon="IMPORT", text="Insert at Frame")
         box = col.box()
-        box.prop(s, "clip_name")
-        box.prop(s, "clip_category")
-        box.prop(s, "clip_emotion")
-        box.prop(s, "clip_tags")
-        box.prop(s, "clip_performer")
-        box.operator("facecast.gesticon_save", icon="EXPORT")
+        field(box, s, "clip_name", "Name")
+        field(box, s, "clip_category", "Category")
+        field(box, s, "clip_emotion", "Emotion")
+        field(box, s, "clip_tags", "Tags")
+        field(box, s, "clip_performer", "Performer")
+        box.operator("facecast.gesticon_save", icon="EXPORT", text="Save as Clip")
 
 
 class FACECAST_PT_render(_Panel, bpy.types.Panel):
@@ -140,10 +150,10 @@ class FACECAST_PT_render(_Panel, bpy.types.Panel):
     def draw(self, context):
         s = context.scene.facecast
         col = self.layout.column()
-        col.prop(s, "engine")
-        col.prop(s, "render_path")
-        col.prop(s, "side_video")
-        col.operator("facecast.render", icon="RENDER_ANIMATION")
+        field(col, s, "engine", "Engine")
+        field(col, s, "render_path", "Video")
+        field(col, s, "side_video", "Beside")
+        col.operator("facecast.render", icon="RENDER_ANIMATION", text="Render Video")
 
 
 CLASSES = (
