@@ -20,7 +20,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-SIZE = (1400, 1500)
+SIZE = (1400, 1700)
 CROP_X0 = 925  # the sidebar and its tabs
 
 
@@ -64,7 +64,7 @@ def main() -> None:
             from PIL import Image
 
             im = Image.open(shot)
-            im.crop((CROP_X0, 85, 1150, 1370)).save(args.out, optimize=True)
+            im.crop((CROP_X0, 85, 1150, 1560)).save(args.out, optimize=True)
     finally:
         xvfb.terminate()
     print(f"{args.out.relative_to(ROOT)}", file=sys.stderr)

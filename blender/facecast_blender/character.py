@@ -54,7 +54,8 @@ def paint(ob, colours, name: str, surface: dict | None = None) -> None:
     col.layer_name = COLOUR
     mat.node_tree.links.new(col.outputs["Color"], bsdf.inputs["Base Color"])
     for socket, value in (surface or {}).items():
-        bsdf.inputs[socket].default_value = value
+        if socket in bsdf.inputs:  # 4.0's Principled BSDF names (Coat Weight …); older lack some
+            bsdf.inputs[socket].default_value = value
     mat.diffuse_color = (*np.asarray(colours, np.float32)[:, :3].mean(axis=0), 1.0)
     me.materials.append(mat)
 
