@@ -7,7 +7,6 @@ extension zip carries no ffmpeg binary); optionally beside the performer's video
 from __future__ import annotations
 
 import os
-import subprocess
 import tempfile
 from pathlib import Path
 
@@ -15,6 +14,7 @@ import bpy
 import numpy as np
 
 from facecast.errors import FacecastError
+from facecast.video import encode_frames
 
 from . import character
 
@@ -175,8 +175,9 @@ def _is_sequence_folder(folder: Path) -> bool:
 
 
 def render_sequence(scene, folder: str, engine: str = "workbench", size=(640, 480),
-                    progress=None, samples=None) -> Path:  # fmt: skip
-    """Render the scene range as ``folder/frame_000000.png`` … (frame 0 is the range's first).
+                    progress=None, samples=None, frames=None) -> Path:  # fmt: skip
+    """Render the scene range (or ``frames``) as ``folder/frame_000000.png`` … (frame 0 is the
+    range's first).
     The frames are written beside ``folder`` and moved in when all are done, so a failed render
     leaves no partial sequence; an existing ``folder`` is replaced only when it holds nothing
     but an earlier sequence."""
@@ -191,33 +192,13 @@ def render_sequence(scene, folder: str, engine: str = "workbench", size=(640, 48
     shutil.rmtree(part, ignore_errors=True)
     part.mkdir()
     try:
-        render_frames(scene, part, engine, size, progress=progress, samples=samples)
+        render_frames(scene, part, engine, size, frames, progress=progress, samples=samples)
         if out.exists():
             shutil.rmtree(out)
         os.replace(part, out)
     finally:
         shutil.rmtree(part, ignore_errors=True)
     return out
-
-
-def encode(folder: Path, fps: float, output: Path, side_video: str | None = None) -> Path:
-    """PNG frames → H.264 MP4, beside ``side_video`` (scaled to the same height) when given."""
-    import imageio_ffmpeg
-
-    exe = imageio_ffmpeg.get_ffmpeg_exe()
-    cmd = [exe, "-y", "-loglevel", "error", "-framerate", f"{fps:g}"]
-    cmd += ["-i", str(folder / "frame_%06d.png")]
-    if side_video:
-        cmd += ["-i", side_video, "-filter_complex",
-                "[1:v][0:v]scale2ref=oh*mdar:ih[perf][face];[perf][face]hstack=inputs=2,"
-                "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-shortest"]  # fmt: skip
-    else:
-        cmd += ["-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2"]
-    cmd += ["-c:v", "libx264", "-pix_fmt", "yuv420p", str(output)]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise FacecastError(f"ffmpeg failed: {proc.stderr.strip()[-500:]}")
-    return output
 
 
 def has_ffmpeg() -> bool:
@@ -311,7 +292,8 @@ def render_video(
         else:
             with tempfile.TemporaryDirectory(prefix="facecast-render-") as tmp:
                 render_frames(scene, Path(tmp), engine, size, progress=progress, samples=samples)
-                encode(Path(tmp), scene.render.fps / scene.render.fps_base, part, side_video)
+                fps = scene.render.fps / scene.render.fps_base
+                encode_frames(Path(tmp), fps, part, side_video)
         os.replace(part, out)  # nothing half-written under the final name
     finally:
         part.unlink(missing_ok=True)

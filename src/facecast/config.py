@@ -6,6 +6,7 @@ variable                    meaning
 =========================== =================================================================
 ``FACECAST_ASSETS``         the MakeHuman data folder or packed ``.npz`` (``--assets``)
 ``FACECAST_GESTICON``       the clip library (path or SQLAlchemy URL; ``--db``)
+``FACECAST_GESTICON_RETRY`` seconds a PostgreSQL client retries a lost connection (default 30)
 ``FACECAST_BLENDER_PYTHON`` a Python with Blender's ``bpy`` wheel and ``facecast_blender``
 ``FACECAST_MEDIAPIPE_MODEL`` another ``face_landmarker.task`` (``--model``)
 ``FACECAST_DEBUG``          set: a failure prints its traceback, not only its one line
@@ -42,6 +43,7 @@ __all__ = [
 ENV = {
     "FACECAST_ASSETS": "the MakeHuman data folder or packed .npz",
     "FACECAST_GESTICON": "the clip library (path or SQLAlchemy URL)",
+    "FACECAST_GESTICON_RETRY": "seconds a PostgreSQL client retries a lost connection (30)",
     "FACECAST_BLENDER_PYTHON": "a Python with Blender's bpy wheel and facecast_blender",
     "FACECAST_MEDIAPIPE_MODEL": "another face_landmarker.task",
     "FACECAST_DEBUG": "set: failures print their traceback",

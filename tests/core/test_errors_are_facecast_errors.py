@@ -18,6 +18,7 @@ ALLOWED = {
     ("formats/llfcsv.py", "timecode_seconds"): "callers name the row and column",
     ("formats/__init__.py", "read_frames"): "AssertionError: unreachable (the generic reader)",
     ("config.py", "env"): "KeyError: a programmer's typo of a variable name, not user input",
+    ("gesticon/library.py", "_text"): "called by the clip fields' validators only (pydantic's)",
 }
 
 

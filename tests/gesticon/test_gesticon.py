@@ -1,4 +1,5 @@
-"""The Gesticon on real SQLite: round trips, search, files, migrations, concurrent writers."""
+"""The Gesticon on real SQLite and a real PostgreSQL server (the ``lib`` tests run on both):
+round trips, search, files, migrations, keys, the integrity check, concurrent writers."""
 
 import json
 import subprocess
@@ -33,8 +34,8 @@ def baked_take(n=None, scale=1.0):
 
 
 @pytest.fixture
-def lib(tmp_path):
-    return Gesticon(tmp_path / "g.sqlite")
+def lib(db_url):
+    return Gesticon(db_url)
 
 
 def test_add_get_search_update_remove(lib):
@@ -62,6 +63,75 @@ def test_add_get_search_update_remove(lib):
         lib.get(99)
 
 
+def test_search_takes_percent_and_underscore_literally(lib):
+    """``%`` and ``_`` are LIKE's wildcards: unescaped, "100%" would find "100 frames" and "a_b"
+    would find "axb" (the oracle: Python's own substring test over every clip)."""
+    take = baked_take(30)
+    names = ["100%", "100 frames", "a_b", "axb", "50%_off", "50x off", "back\\slash"]
+    for n in names:
+        lib.add(take, n, tags_=[n.replace(" ", "-")], notes=f"note {n}")
+    for query in ["100%", "%", "_", "a_b", "%_", "\\", "A_B", "x"]:
+        got = [c.name for c in lib.search(text=query)]
+        want = [n for n in names if query.lower() in n.lower()]
+        assert got == want, query
+
+
+def test_a_key_stores_a_clip_once(lib):
+    take = baked_take(30)
+    a = lib.add(take, "smile", tags_=["x"], key="take-7/smile")
+    b = lib.add(take, "smile again", tags_=["y"], key="take-7/smile")  # the same key: a no-op
+    c = lib.add(take, "smile")  # no key: a new clip every time
+    d = lib.add(take, "smile")
+    assert a == b and len({a, c, d}) == 3
+    assert [(x.name, x.tags) for x in lib.list()] == [("smile", ("x",)), ("smile", ()),
+                                                      ("smile", ())]  # fmt: skip
+    assert lib.get(a).clip_key == "take-7/smile" and len(lib.get(c).clip_key) == 32
+    with pytest.raises(GesticonError, match="a clip key is 1 to 64 characters"):
+        lib.add(take, "x", key="k" * 65)
+
+
+@pytest.mark.parametrize(
+    ("fields", "message"),
+    [
+        ({"name": "n" * 201}, "name is longer than 200 characters"),
+        ({"tags_": ["t" * 101]}, "tag is longer than 100 characters"),
+        ({"name": "a\x00b"}, "name contains a NUL character"),
+        ({"notes": "x\x00"}, "notes contains a NUL character"),
+        ({"emotion": "e" * 41}, "emotion is longer than 40 characters"),
+    ],
+)
+def test_both_backends_refuse_the_same_text(lib, fields, message):
+    """PostgreSQL enforces the column sizes and refuses NUL in text, SQLite neither: the
+    library checks both first, so the two refuse the same clips with the same line."""
+    args = {"name": "x", **fields}
+    with pytest.raises(GesticonError, match=message):
+        lib.add(baked_take(30), **args)
+    assert lib.list() == []
+
+
+def test_integrity_finds_what_is_broken(lib):
+    from sqlalchemy import insert, update
+
+    from facecast.gesticon.library import clips, tags
+
+    take = baked_take(60)
+    a = lib.add(take, "a", tags_=["x"])
+    b = lib.add(take, "b")
+    c = lib.add(take, "c", keep_raw=False)
+    assert lib.integrity() == []
+    with lib.engine.begin() as conn:
+        conn.execute(insert(tags).values(clip_id=a, tag="x"))  # a second "x" on a
+        conn.execute(update(clips).where(clips.c.id == b).values(take=b"not a take"))
+        conn.execute(update(clips).where(clips.c.id == c).values(has_raw=1, fps=25.0))
+    problems = lib.integrity()
+    assert f"clip {a} has the tag 'x' 2 times" in problems
+    assert any(p.startswith(f"clip {b}: its take cannot be read") for p in problems)
+    assert f"clip {c}: fps or duration differ from its take" in problems
+    assert f"clip {c}: has_raw differs from its take" in problems
+    assert len(problems) == 4
+    assert len(lib.integrity(takes=False)) == 1  # only the tag without reading the takes
+
+
 def test_clip_files_round_trip(lib, tmp_path):
     take = baked_take(60)
     cid = lib.add(take, "blink", "gesture", tags_=["eyes"])
@@ -76,12 +146,35 @@ def test_clip_files_round_trip(lib, tmp_path):
         other.import_clip(bad)
 
 
-def test_migrations_are_recorded_once(tmp_path):
-    g = Gesticon(tmp_path / "m.sqlite")
-    assert g.schema_version() == MIGRATIONS[-1][0]
+def test_migrations_are_recorded_once(db_url, tmp_path):
+    g = Gesticon(db_url)
+    assert g.schema_version() == MIGRATIONS[-1][0] == 3
     assert g.migrate() == []  # nothing pending the second time
     with pytest.raises(GesticonError, match="no such clip library"):
         Gesticon(tmp_path / "missing.sqlite", create=False)
+
+
+def test_a_library_of_schema_2_gains_the_key_and_keeps_its_clips(tmp_path):
+    """A library written before migration 3 (made here by hand with the version-2 schema:
+    no clip_key column) opens, is migrated, and its clips stay readable and keyless."""
+    import sqlite3
+
+    db = tmp_path / "old.sqlite"
+    Gesticon(db).add(baked_take(30), "old", tags_=["kept"])
+    con = sqlite3.connect(db)
+    con.executescript(
+        "DROP INDEX ux_clips_key; ALTER TABLE clips DROP COLUMN clip_key;"
+        "DELETE FROM gesticon_migrations WHERE version = 3;"
+    )
+    con.close()
+    g = Gesticon(db)
+    assert g.schema_version() == 3
+    assert [(c.name, c.tags, c.clip_key) for c in g.list()] == [("old", ("kept",), None)]
+    assert g.add(baked_take(30), "new", key="k") == g.add(baked_take(30), "new", key="k")
+    assert g.integrity() == []
+    con = sqlite3.connect(db)
+    assert "ux_clips_key" in {r[1] for r in con.execute("PRAGMA index_list(clips)")}
+    con.close()
 
 
 WRITER = """
@@ -160,6 +253,17 @@ def test_gesticon_cli(tmp_path):
     assert run("remove", "2").returncode == 0
     assert len(json.loads(run("list", "--json").stdout)) == 1
     assert Path(db).exists()
+    r = run("check", "--json")
+    assert r.returncode == 0 and json.loads(r.stdout) == {"clips": 1, "problems": []}
+    import sqlite3
+
+    con = sqlite3.connect(db)
+    con.execute("UPDATE clips SET take = x'00'")
+    con.commit()
+    con.close()
+    r = run("check")
+    assert r.returncode == 1 and r.stderr.startswith("clip 1: its take cannot be read")
+    assert r.stdout == "" and "1 clip(s), 1 problem(s)" in r.stderr
 
 
 def test_default_location_env_config_xdg(tmp_path, monkeypatch):

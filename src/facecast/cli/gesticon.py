@@ -155,3 +155,23 @@ def remove(clip: int = typer.Argument(...), db: str = DB) -> None:
     """Delete a clip."""
     _lib(db).remove(clip)
     typer.echo(f"removed clip {clip}")
+
+
+@gesticon_app.command("check")
+def check(
+    db: str = DB,
+    quick: bool = typer.Option(False, "--quick", help="Skip reading every clip's take back."),
+    as_json: bool = json_option("the problems found"),
+) -> None:
+    """Check the library: the database's own check, the schema, tags and keys, every clip's take
+    against its record. Exit code 1 when anything is wrong."""
+    lib = _lib(db)
+    problems = lib.integrity(takes=not quick)
+    n = len(lib.list())
+    if not as_json:
+        for p in problems:
+            typer.echo(p, err=True)
+    emit(as_json, {"clips": n, "problems": problems},
+         f"{n} clip(s), {len(problems) or 'no'} problem(s)")  # fmt: skip
+    if problems:
+        raise typer.Exit(1)
