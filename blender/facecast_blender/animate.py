@@ -238,3 +238,32 @@ def key_shapes_directly(body, frames, values, names, take_name: str = "take") ->
              "auto": np.zeros(len(x), bool)},
         )  # fmt: skip
     return len(keyed)
+
+
+def rest_pose(board) -> dict:
+    """The board's pose before any take: its rig channels and every pose bone's transform."""
+    bones = {
+        pb.name: (tuple(pb.location), tuple(pb.rotation_quaternion), tuple(pb.rotation_euler),
+                  tuple(pb.scale))
+        for pb in board.pose.bones
+    }  # fmt: skip
+    return {"channels": read_pose(board), "bones": bones}
+
+
+def clear_take(board, body, rest: dict) -> None:
+    """Remove a take from the scene (the board's actions and layer tracks, the shapes' direct
+    keys) and put the rest pose back, ready for the next take (a batch's render task)."""
+    for owner in (board, body.data.shape_keys):
+        adt = owner.animation_data if owner is not None else None
+        if adt is not None:  # its action and tracks; its drivers (the board's) stay
+            adt.action = None
+            for track in list(adt.nla_tracks):
+                adt.nla_tracks.remove(track)
+    for action in list(bpy.data.actions):
+        bpy.data.actions.remove(action)
+    for name, (loc, quat, euler, scale) in rest["bones"].items():
+        pb = board.pose.bones.get(name)
+        if pb is not None:
+            pb.location, pb.rotation_quaternion = loc, quat
+            pb.rotation_euler, pb.scale = euler, scale
+    apply_pose(board, rest["channels"])

@@ -28,32 +28,48 @@ from facecast.errors import FacecastError
 from . import animate, character, render
 
 
-def run(job: dict) -> dict:
+def _baked(path: str):
+    from facecast.takes import load_take
+
+    take = load_take(path)
+    if take.curves is None:
+        raise FacecastError(f"{path}: the take has no curves yet: run facecast bake first")
+    return take
+
+
+def _build(job: dict, take):
+    """A new scene with the character and the face board of ``take``'s rig."""
     from facecast.character import FaceModel
     from facecast.character.scene import character_scene
     from facecast.rig.model import load_rig
-    from facecast.takes import load_take
 
-    take = load_take(job["take"])
-    if take.curves is None:
-        raise FacecastError(f"{job['take']}: the take has no curves yet: run facecast bake first")
     bpy.ops.wm.read_factory_settings(use_empty=True)
     rig = load_rig(take.curves.meta.get("rig", "mhx-panel"))
-    direct = bool(job.get("direct"))
     extra = ()
-    if direct:
+    if job.get("direct"):
         from facecast.channels import get_schema
 
         extra = get_schema("arkit52").channels
     model = FaceModel.load(job.get("assets"))
     body, arm = character.build_character(character_scene(model, rig, extra))
-    scene = bpy.context.scene
-    animate.put_take(scene, arm, take, Path(job["take"]).stem, job.get("gaze") or "rotation")
-    if direct:  # the tracker's weights on the shapes, bypassing mapping and rig
+    return bpy.context.scene, body, arm
+
+
+def _put(job: dict, scene, body, arm, take, path: str) -> None:
+    animate.put_take(scene, arm, take, Path(path).stem, job.get("gaze") or "rotation")
+    if job.get("direct"):  # the tracker's weights on the shapes, bypassing mapping and rig
         from facecast.anim.bake import bake_direct
 
         frames, values, names = bake_direct(take, take.curves.fps)
-        animate.key_shapes_directly(body, frames, values, names, Path(job["take"]).stem)
+        animate.key_shapes_directly(body, frames, values, names, Path(path).stem)
+
+
+def run(job: dict) -> dict:
+    if job.get("parts"):
+        return run_parts(job)
+    take = _baked(job["take"])
+    scene, body, arm = _build(job, take)
+    _put(job, scene, body, arm, take, job["take"])
     render.frame_face(scene, body)
     engine = job.get("engine", "workbench")
     size = tuple(job.get("size") or (640, 480))
@@ -108,6 +124,40 @@ def run(job: dict) -> dict:
             render.render_frames(scene, Path(tmp), engine, size, range(n), samples=samples)
             out.update(render_frames=n, render_s=time.perf_counter() - t)
     return out
+
+
+def run_parts(job: dict) -> dict:
+    """Frame ranges of several takes (``parts``: ``take``, ``frames_dir``, ``frame_range``),
+    each as a PNG sequence, on one character built once: a batch's render task, which would
+    otherwise start Blender and build the face once per take. Between takes the board's
+    animation is removed and its rest pose put back, so each take renders as it would alone."""
+    engine = job.get("engine", "workbench")
+    size = tuple(job.get("size") or (640, 480))
+    built = None
+    out = []
+    for part in job["parts"]:
+        take = _baked(part["take"])
+        rig = take.curves.meta.get("rig", "mhx-panel")
+        if built is None:
+            scene, body, arm = _build(job, take)
+            rest, current = animate.rest_pose(arm), scene.frame_current
+            built = rig
+        elif rig != built:
+            raise FacecastError(f"{part['take']}: rig {rig!r}, not {built!r} as the task's first "
+                                "take: one render task renders takes of one rig")  # fmt: skip
+        else:
+            animate.clear_take(arm, body, rest)
+            scene.frame_set(current)  # where a new scene stands, as for a take alone
+        _put(job, scene, body, arm, take, part["take"])
+        render.frame_face(scene, body)  # framed on this take, as it is alone
+        first, last = part["frame_range"]
+        if last > scene.frame_end or first < 0 or last < first:
+            raise FacecastError(f"{part['take']}: frames {first}-{last} are not within the "
+                                f"take's 0-{scene.frame_end}")  # fmt: skip
+        folder = render.render_sequence(scene, part["frames_dir"], engine, size, None,
+                                        job.get("samples"), range(first, last + 1))  # fmt: skip
+        out.append({"take": part["take"], "frames_dir": str(folder), "frames": last - first + 1})
+    return {"parts": out}
 
 
 def _progress(done: int, total: int) -> None:

@@ -17,7 +17,8 @@ The public API (imported on first use, so ``import facecast`` stays fast)::
 
 ``Take``, ``load_take``, ``import_take``, ``bake_take``, ``baked_take``, ``simplify_take``,
 ``export_take``, ``retarget_file``, ``Gesticon``, ``LiveSession``, ``blend_take``,
-``render_take``, ``finish_recording``, ``resolve_take``, ``run_demo`` and ``FacecastError``;
+``render_take``, ``finish_recording``, ``resolve_take``, ``run_demo``, ``run_batch`` and
+``FacecastError``;
 each is documented where it lives (``PUBLIC`` names the module).
 """
 
@@ -46,6 +47,7 @@ PUBLIC = {
     "finish_recording": "facecast.app",
     "resolve_take": "facecast.app",
     "run_demo": "facecast.demo.run",
+    "run_batch": "facecast.batch",
     "FacecastError": "facecast.errors",
 }
 

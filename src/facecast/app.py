@@ -205,3 +205,33 @@ def render_take(
         job["frame_range"] = [first, last]
     with _baked_path(take) as path:
         return run_job({**job, "take": path}, progress=progress)
+
+
+def render_parts(
+    parts: list[tuple[str | os.PathLike, str | os.PathLike, tuple[int, int]]],
+    engine: str = "workbench",
+    size: tuple[int, int] = (640, 480),
+    samples: int | None = None,
+    direct: bool = False,
+    gaze: str = "rotation",
+    assets: str | None = None,
+) -> dict:
+    """Render frame ranges of several baked takes of one rig, ``[(take, folder, (first,
+    last)), …]``, each as a PNG sequence in its folder, in one Blender run (the character is
+    built once): a batch's render task. Returns the job's result (``parts``)."""
+    from facecast.blenderjob import run_job
+    from facecast.formats import TAKE_SUFFIXES
+
+    if engine not in ENGINES:
+        raise FacecastError(f"unknown render engine {engine!r} ({', '.join(ENGINES)})")
+    job_parts = []
+    for take, folder, (first, last) in parts:
+        if Path(take).suffix.lower() not in TAKE_SUFFIXES:
+            raise FacecastError("a render part is a baked take (.fctake)", file=os.fspath(take))
+        job_parts.append({"take": str(Path(take).resolve()),
+                          "frames_dir": str(Path(folder).resolve()),
+                          "frame_range": [int(first), int(last)]})  # fmt: skip
+    job = {"parts": job_parts, "engine": engine, "samples": render_samples(engine, samples),
+           "size": [int(size[0]), int(size[1])], "direct": direct, "gaze": gaze,
+           "assets": assets}  # fmt: skip
+    return run_job(job)

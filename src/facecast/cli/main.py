@@ -10,6 +10,7 @@ import typer
 from facecast import __version__, config
 from facecast.cli import (
     authoring,
+    batch,
     blender,
     capture,
     character,
@@ -59,6 +60,7 @@ character.register(app)
 blender.register(app)
 demo.register(app)
 take.register(app)
+batch.register(app)
 
 
 @cache
