@@ -119,7 +119,7 @@ fps = 30
 [simplify]
 max_error = 0.01
 [export]
-formats = ["glb", "csv"]
+formats = ["json", "csv"]
 [render]
 size = [48, 48]
 samples = 0
@@ -127,7 +127,8 @@ chunk = {chunk}
 [retrack]
 """
 
-OUTPUTS = {"take.fctake", "baked.fctake", "simplified.fctake", "export.glb", "export.csv",
+# (the glTF export, a second or so a take, has its own tests: JSON stands in for it here)
+OUTPUTS = {"take.fctake", "baked.fctake", "simplified.fctake", "export.json", "export.csv",
            "render.mp4", "retrack.json"}  # fmt: skip
 
 
@@ -196,7 +197,7 @@ def check_outputs(out: Path, sources: list[Path], max_error: float) -> None:
         assert video_frames(d / "render.mp4") == frames
         report = json.loads((d / "retrack.json").read_text())
         assert report["frames"] == frames and report["video"].endswith("render.mp4")
-        assert (d / "export.glb").read_bytes()[:4] == b"glTF"
+        assert json.loads((d / "export.json").read_text())["curves"]["fps"] == 30
 
 
 def test_fifty_hidden_seed_takes_through_every_step_and_a_rerun_does_nothing(cluster, tmp_path):
@@ -254,7 +255,7 @@ def test_a_worker_killed_mid_batch_leaves_every_output_complete(tmp_path):
     try:
         sources = make_takes(tmp_path / "takes", 2, secrets.randbits(32))
         manifest = tmp_path / "batch.toml"
-        manifest.write_text(MANIFEST.format(chunk=12))
+        manifest.write_text(MANIFEST.format(chunk=16))
         cmd = [sys.executable, "-m", "facecast", "batch", str(manifest), "--json",
                "--scheduler", c.address]  # fmt: skip
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
