@@ -112,7 +112,7 @@ docs: $(STAMP) blender-env
 
 test:
 	$(SETUP) lint debian-packages blender-env node-tools addon
-	$(PY) -m pytest -q -n 3 --dist loadgroup
+	$(PY) -m pytest -q -n 2 --dist loadgroup
 
 bench: $(STAMP) blender-env
 	$(PY) benchmarks/retarget.py
