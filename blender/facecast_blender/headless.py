@@ -94,15 +94,8 @@ def run(job: dict) -> dict:
         out.update(video=str(video), render_s=time.perf_counter() - t)
     if job.get("frames_dir"):  # a PNG sequence
         t = time.perf_counter()
-        frames = None
-        if job.get("frame_range"):  # a part of the take (a batch splits long takes)
-            first, last = job["frame_range"]
-            if last > scene.frame_end:
-                raise FacecastError(f"{job['take']}: frame {last} is past the take's last "
-                                    f"frame, {scene.frame_end}")  # fmt: skip
-            frames = range(first, last + 1)
         folder = render.render_sequence(scene, job["frames_dir"], engine, size, _progress,
-                                        samples, frames)  # fmt: skip
+                                        samples)  # fmt: skip
         out.update(frames_dir=str(folder), render_s=time.perf_counter() - t)
     with tempfile.TemporaryDirectory() as tmp:
         # frames as PNG: "still" (at "still_frame", default the middle) and "stills",

@@ -155,6 +155,11 @@ def blend_take(
                         "direct": direct, "gaze": gaze})  # fmt: skip
 
 
+def _check_engine(engine: str) -> None:
+    if engine not in ENGINES:
+        raise FacecastError(f"unknown render engine {engine!r} ({', '.join(ENGINES)})")
+
+
 def render_take(
     take: str | os.PathLike,
     output: str | os.PathLike,
@@ -167,20 +172,16 @@ def render_take(
     progress: Callable[[int, int], None] | None = None,
     blend: str | os.PathLike | None = None,
     samples: int | None = None,
-    frame_range: tuple[int, int] | None = None,
 ) -> dict:
     """Render the take on the character: an ``.mp4`` (encoded by ffmpeg, optionally beside
     ``side_video``) or, for a folder, a PNG sequence; with ``blend``, the same Blender run also
     writes that ``.blend``. ``samples``: anti-aliasing samples (:data:`SAMPLES`; None, the
-    engine's default). ``frame_range`` (first, last), scene frames counted from 0, renders only
-    those (a PNG sequence only: a batch's part of a long take). Returns the job's result
-    (``frames``, ``fps``, ``render_s``, ``video`` or ``frames_dir``, ``blend``);
-    ``progress(done, total)`` per frame."""
+    engine's default). Returns the job's result (``frames``, ``fps``, ``render_s``, ``video``
+    or ``frames_dir``, ``blend``); ``progress(done, total)`` per frame. Frame ranges of takes
+    are :func:`render_parts`."""
     from facecast.blenderjob import run_job
 
-    if engine not in ENGINES:
-        raise FacecastError(f"unknown render engine {engine!r} ({', '.join(ENGINES)})")
-
+    _check_engine(engine)
     output = Path(output)
     sequence = output.suffix == "" or output.is_dir()
     job = {
@@ -195,14 +196,6 @@ def render_take(
     }
     if blend is not None:
         job["blend"] = str(Path(blend).resolve())
-    if frame_range is not None:
-        first, last = (int(f) for f in frame_range)
-        if not sequence or first < 0 or last < first:
-            raise FacecastError(
-                f"a frame range renders a PNG sequence of frames first..last "
-                f"(0 <= first <= last), not {frame_range!r} to {output}"
-            )
-        job["frame_range"] = [first, last]
     with _baked_path(take) as path:
         return run_job({**job, "take": path}, progress=progress)
 
@@ -222,8 +215,7 @@ def render_parts(
     from facecast.blenderjob import run_job
     from facecast.formats import TAKE_SUFFIXES
 
-    if engine not in ENGINES:
-        raise FacecastError(f"unknown render engine {engine!r} ({', '.join(ENGINES)})")
+    _check_engine(engine)
     job_parts = []
     for take, folder, (first, last) in parts:
         if Path(take).suffix.lower() not in TAKE_SUFFIXES:

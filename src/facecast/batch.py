@@ -36,6 +36,7 @@ import hashlib
 import json
 import logging
 import os
+import shutil
 import time
 import tomllib
 import uuid
@@ -199,8 +200,6 @@ def _sweep(output: Path) -> None:
     """Remove what a killed attempt left beside ``output`` (its temporary files)."""
     for stale in output.parent.glob(f".{output.name}.*"):
         if stale.is_dir():
-            import shutil
-
             shutil.rmtree(stale, ignore_errors=True)
         else:
             stale.unlink(missing_ok=True)
@@ -303,7 +302,8 @@ def render_plan(name: str, take: str, output: str, settings: dict, *_after: Any)
     """Whether the take's render is current, and if not its frame count (frames 0..last of the
     scene, as the Blender job puts the take: up to the last key)."""
     out, path = Path(output), Path(take)
-    key = _key("render", {path.name: _sha256(path)}, _render_settings(settings))
+    inputs = {path.name: _sha256(path)}
+    key = _key("render", inputs, _render_settings(settings))
     rec = _current(out, key)
     if rec is not None:
         return {**rec, "status": "skipped"}
@@ -311,7 +311,7 @@ def render_plan(name: str, take: str, output: str, settings: dict, *_after: Any)
     if cs is None:
         raise FacecastError("the take has no curves: bake it first", file=take)
     last = int(cs.x.max()) if cs.keys else 1  # the Blender job's last frame (scene.frame_end)
-    return {"status": "todo", "frames": last + 1, "key": key}
+    return {"status": "todo", "frames": last + 1, "fps": cs.fps, "key": key, "inputs": inputs}
 
 
 def render_group(parts: list[dict], settings: dict) -> list[dict]:
@@ -346,17 +346,16 @@ def render_group(parts: list[dict], settings: dict) -> list[dict]:
     return out
 
 
-def render_join(name: str, take: str, output: str, settings: dict, key: str,
+def render_join(name: str, take: str, output: str, settings: dict, plan: dict,
                 folders: list[str], *groups: list[dict]) -> dict:  # fmt: skip
     """The take's parts (``folders``, found in the render groups' results), in order, encoded
-    as one MP4 at the take's rate; then the parts go."""
-    import shutil
-
+    as one MP4 at the take's rate (``plan``: what :func:`render_plan` found); then the parts
+    go."""
     from facecast.textfiles import replacing
     from facecast.video import encode_frames
 
     started = time.perf_counter()
-    out, path = Path(output), Path(take)
+    out = Path(output)
     mine = {p["folder"]: p for g in groups for p in g if p["folder"] in folders}
     pngs: list[Path] = []
     for folder in folders:
@@ -369,11 +368,10 @@ def render_join(name: str, take: str, output: str, settings: dict, key: str,
             raise FacecastError(f"frames {part['first']}-{part['last']}: {len(files)} rendered",
                                 file=folder)  # fmt: skip
         pngs += files
-    fps = _load(path).curves.fps
     _sweep(out)
     with replacing(out) as tmp:
-        encode_frames(pngs, fps, tmp)
-    rec = _commit("render", name, out, key, {path.name: _sha256(path)}, _render_settings(settings),
+        encode_frames(pngs, plan["fps"], tmp)
+    rec = _commit("render", name, out, plan["key"], plan["inputs"], _render_settings(settings),
                   started, {"frames": len(pngs), "parts": len(folders)})  # fmt: skip
     for folder in folders:
         shutil.rmtree(folder, ignore_errors=True)
@@ -516,7 +514,7 @@ def _drive(client, job: Job, m: Manifest, started: float, scheduler, progress) -
             if n not in waiting and plan["groups"]:
                 d = job.output / n
                 submit("join", n, "render", render_join, n, str(render_input[n]),
-                       str(d / "render.mp4"), _settings(m.render), plan["key"], plan["folders"],
+                       str(d / "render.mp4"), _settings(m.render), plan["found"], plan["folders"],
                        *plan["groups"])  # fmt: skip
                 del plans[n]
 
@@ -568,7 +566,7 @@ def _drive(client, job: Job, m: Manifest, started: float, scheduler, progress) -
             else:
                 n, chunk = out["frames"], m.render.chunk
                 ranges = [(a, min(a + chunk, n) - 1) for a in range(0, n, chunk)]
-                plan = plans[name] = {"key": out["key"], "groups": [], "folders": []}
+                plan = plans[name] = {"found": out, "groups": [], "folders": []}
                 for first, last in ranges:
                     folder = str(d / f".render-part-{first:06d}-{last:06d}")
                     plan["folders"].append(folder)
