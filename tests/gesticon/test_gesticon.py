@@ -76,6 +76,15 @@ def test_search_takes_percent_and_underscore_literally(lib):
         assert got == want, query
 
 
+def test_tags_come_back_in_one_order_on_every_backend(lib):
+    """A clip's tags in alphabetical order, whatever order they were given in (PostgreSQL keeps
+    no insertion order: after a server crash its rows came back in another, issue 17)."""
+    a = lib.add(baked_take(30), "x", tags_=["zeta", "alpha", "mu"])
+    assert lib.get(a).tags == ("alpha", "mu", "zeta")
+    lib.update(a, tags=["b", "a"])
+    assert lib.list()[0].tags == ("a", "b") and lib.search(tag="b")[0].tags == ("a", "b")
+
+
 def test_a_key_stores_a_clip_once(lib):
     take = baked_take(30)
     a = lib.add(take, "smile", tags_=["x"], key="take-7/smile")

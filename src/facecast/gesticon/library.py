@@ -279,7 +279,8 @@ def _now() -> str:
 
 @dataclass(frozen=True)
 class Clip:
-    """A clip's record (the take bytes are loaded only on request)."""
+    """A clip's record (the take bytes are loaded only on request); ``tags`` in alphabetical
+    order."""
 
     id: int
     name: str
@@ -572,7 +573,9 @@ class Gesticon:
         def read():
             with self.engine.connect() as conn:
                 rows = conn.execute(q).mappings().all()
-                tq = select(tags.c.clip_id, tags.c.tag)
+                # in one order on every backend (PostgreSQL keeps no insertion order: after a
+                # crash and recovery its rows come back in another)
+                tq = select(tags.c.clip_id, tags.c.tag).order_by(tags.c.clip_id, tags.c.tag)
                 if where is not None:
                     tq = tq.where(tags.c.clip_id.in_(select(clips.c.id).where(where)))
                 return rows, conn.execute(tq).all()
