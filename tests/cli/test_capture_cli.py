@@ -14,6 +14,7 @@ from facecast.channels import get_schema
 from facecast.formats.framecsv import write_frames_csv
 from facecast.frames import FrameBatch
 from facecast.sources import faceshift as fs
+from facecast.takes import load_take
 from tests.conftest import wait_until_listening
 
 
@@ -72,10 +73,20 @@ def test_record_what_send_streams(tmp_path, frames_csv, protocol, source, schema
     rows = list(csv.reader(out.open()))
     assert rows[0][:10] == [
         "time", "tracked", "head_qw", "head_qx", "head_qy", "head_qz",
-        "eye_l_pitch", "eye_l_yaw", "eye_r_pitch", "eye_r_yaw",
+        "eye_left_pitch", "eye_left_yaw", "eye_right_pitch", "eye_right_yaw",
     ]  # fmt: skip
     assert rows[0][10:] == list(get_schema(schema).channels) and len(rows) == 1 + len(batch)
     assert float(rows[-1][0]) == pytest.approx(batch.time[-1], abs=2e-3)
+    # the raw CSV is a frame CSV: `take import` reads it back to the recorded frames
+    r = run("take", "import", out, "-o", tmp_path / "back.fctake")
+    assert r.returncode == 0, r.stderr
+    rec_f, back = load_take(take).frames, load_take(tmp_path / "back.fctake").frames
+    assert back.schema.id == schema and len(back) == len(rec_f)
+    np.testing.assert_allclose(back.time, rec_f.time, atol=1e-6)
+    np.testing.assert_allclose(back.weights, rec_f.weights, atol=1e-6)
+    np.testing.assert_allclose(back.head_rotation, rec_f.head_rotation, atol=1e-6)
+    np.testing.assert_allclose(back.eyes, rec_f.eyes, atol=1e-6)
+    assert (back.tracked == rec_f.tracked).all()
     r = run("retarget", take, "-o", tmp_path / "rig.csv")
     assert r.returncode == 0 and f"{len(batch)} frames ({schema}" in r.stderr
 

@@ -1,5 +1,7 @@
-"""A take's raw stream as CSV: ``time,tracked,head_qw,head_qx,head_qy,head_qz,eye_l_pitch,
-eye_l_yaw,eye_r_pitch,eye_r_yaw`` then the source schema's channels in the schema's order."""
+"""A take's raw stream as CSV: ``time,tracked,head_qw,head_qx,head_qy,head_qz,eye_left_pitch,
+eye_left_yaw,eye_right_pitch,eye_right_yaw`` then the source schema's channels in the schema's
+order — a generic frame CSV (:mod:`facecast.formats.framecsv`, the same pose column names), so
+``take import`` reads it back."""
 
 from __future__ import annotations
 
@@ -10,14 +12,12 @@ import numpy as np
 
 from facecast.csvtable import write_csv_table
 from facecast.formats.base import Format
+from facecast.formats.framecsv import POSE_COLUMNS
 from facecast.takes import Take
 
 __all__ = ["FORMATS", "RAW_COLUMNS", "write_raw_csv"]
 
-RAW_COLUMNS = (
-    "time", "tracked", "head_qw", "head_qx", "head_qy", "head_qz",
-    "eye_l_pitch", "eye_l_yaw", "eye_r_pitch", "eye_r_yaw",
-)  # fmt: skip
+RAW_COLUMNS = ("time", "tracked", *POSE_COLUMNS["head_rotation"], *POSE_COLUMNS["eyes"])
 
 
 def write_raw_csv(take: Take, path: str | os.PathLike) -> Path:
