@@ -227,3 +227,65 @@ def render_parts(
            "size": [int(size[0]), int(size[1])], "direct": direct, "gaze": gaze,
            "assets": assets}  # fmt: skip
     return run_job(job)
+
+
+def calibrate(
+    output: str | os.PathLike,
+    mapping: str | None = None,
+    *,
+    channels: tuple[str, ...] | None = None,
+    size: tuple[int, int] = (320, 240),
+    engine: str = "workbench",
+    fps: float = 10.0,
+    samples: int | None = None,
+    assets: str | None = None,
+    progress: Callable[[str, int, int | None], None] | None = None,
+):
+    """Which ARKit channels a face tracker can see on the character: the calibration take
+    (:func:`facecast.demo.performance.calibration`, each channel alone) rendered directly on the
+    shapes — or, with ``mapping``, through that mapping and the face board — into the folder
+    ``output`` (``calibration.fctake``, ``calibration.mp4``, ``calibration.json``), re-tracked
+    with MediaPipe and read per channel (:func:`facecast.evaluation.retrack.visibility`).
+    ``samples`` as for :func:`render_take`; ``progress(stage, done, total)`` for the render and
+    the re-tracking. Returns the :class:`~facecast.evaluation.retrack.Visibility`.
+
+    Raises
+    ------
+    FacecastError
+        ``output`` is not a folder, an unknown channel or mapping, no Blender or tracker.
+    """
+    import json
+
+    from facecast.demo.performance import calibration
+    from facecast.evaluation.retrack import visibility
+    from facecast.pipeline import bake_take
+    from facecast.retarget import DEFAULT_MAPPING
+    from facecast.sources.mediapipe import read_video
+    from facecast.takes import Take, load_take
+    from facecast.textfiles import write_atomic
+
+    out = Path(output)
+    if not out.is_dir():
+        raise FacecastError("the output folder does not exist", file=str(out))
+    _check_engine(engine)
+    batch, pulses = calibration(fps, channels=channels)
+    raw = out / "calibration_raw.fctake"
+    take = out / "calibration.fctake"
+    Take.from_frames(batch, meta={"calibration": [[p.channel, p.start, p.end] for p in pulses]}
+                     ).save(raw)  # fmt: skip
+    try:
+        bake_take(raw, fps, mapping or DEFAULT_MAPPING, output=take)
+    finally:
+        raw.unlink(missing_ok=True)
+    video = out / "calibration.mp4"
+
+    def stage(name: str):
+        return None if progress is None else lambda done, total: progress(name, done, total)
+
+    render_take(take, video, engine=engine, size=size, assets=assets, direct=mapping is None,
+                progress=stage("rendering"), samples=samples)  # fmt: skip
+    observed = read_video(str(video), progress=stage("re-tracking"))
+    result = visibility(observed, load_take(take).frames)
+    result.video, result.mapping = str(video), mapping
+    write_atomic(out / "calibration.json", json.dumps(result.as_dict(), indent=1) + "\n")
+    return result

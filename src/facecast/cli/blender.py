@@ -31,6 +31,14 @@ def _gaze(gaze: str) -> str:
     return gaze
 
 
+def parse_size(size: str) -> tuple[int, int]:
+    """``--size WIDTHxHEIGHT`` as (width, height), each at least 16 pixels."""
+    m = re.fullmatch(r"(\d+)x(\d+)", size)
+    if not m or min(int(m[1]), int(m[2])) < 16:
+        raise FacecastError(f"--size must be WIDTHxHEIGHT, e.g. 640x480 (not {size!r})")
+    return int(m[1]), int(m[2])
+
+
 def register(app: typer.Typer) -> None:
     app.command("blend")(blend)
     app.command("render")(render)
@@ -80,9 +88,7 @@ def render(
     quiet: bool = quiet_option(),
 ) -> None:
     """Render the take on the character to a video (frames by Blender, encoded by ffmpeg)."""
-    m = re.fullmatch(r"(\d+)x(\d+)", size)
-    if not m or min(int(m[1]), int(m[2])) < 16:
-        raise FacecastError(f"--size must be WIDTHxHEIGHT, e.g. 640x480 (not {size!r})")
+    size_wh = parse_size(size)
     from facecast.app import ENGINES, render_samples
 
     if engine not in ENGINES:
@@ -97,7 +103,6 @@ def render(
         raise FacecastError("no such video", file=str(side_video))
     from facecast.app import render_take
 
-    size_wh = (int(m[1]), int(m[2]))
     with progress_bar("rendering", "frames", quiet or as_json) as update:
         r = render_take(take, output, engine, size_wh, side_video, assets, direct, _gaze(gaze),
                         progress=update, samples=samples)  # fmt: skip

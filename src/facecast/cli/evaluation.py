@@ -250,6 +250,84 @@ def retrack_cmd(
     print_retrack(Console(), report)
 
 
+@eval_app.command("calibrate")
+def calibrate_cmd(
+    output: Path = typer.Argument(
+        ..., help="A folder for calibration.fctake, calibration.mp4 and calibration.json."
+    ),
+    mapping: str = typer.Option(
+        None,
+        "--mapping",
+        "-m",
+        help="Render through this mapping and the face board (default: the shapes directly).",
+    ),
+    channels: str = typer.Option(
+        None,
+        "--channels",
+        help="ARKit channels, comma-separated (default: all but eyeLook* and tongueOut).",
+    ),
+    size: str = typer.Option("320x240", "--size", help="Width x height of the render."),
+    engine: str = typer.Option("workbench", "--engine", help="workbench, eevee or cycles."),
+    samples: int = typer.Option(
+        None, "--samples", help="Anti-aliasing samples per frame (as for render)."
+    ),
+    assets: str = typer.Option(None, "--assets", help="MakeHuman data folder or packed .npz."),
+    as_json: bool = json_option(),
+    quiet: bool = quiet_option(),
+) -> None:
+    """Which ARKit channels the judge can see on the character: each channel moves alone in a
+    calibration take, rendered (on the shapes, or through --mapping and the rig) and re-tracked
+    with MediaPipe; per channel r, the reading per unit of input and what else rose."""
+    from contextlib import ExitStack
+
+    from facecast.app import calibrate, render_samples
+    from facecast.cli.blender import parse_size
+
+    wh = parse_size(size)
+    render_samples(engine, samples)
+    names = None if channels is None else tuple(c.strip() for c in channels.split(",") if c.strip())
+    if not output.exists() and output.parent.is_dir():
+        output.mkdir()
+    bars: dict[str, object] = {}
+    with ExitStack() as stack:
+
+        def update(stage: str, done: int, total: int | None = None) -> None:
+            if stage not in bars:
+                bars[stage] = stack.enter_context(progress_bar(stage, "frames", quiet or as_json))
+            bars[stage](done, total)
+
+        result = calibrate(output, mapping, channels=names, size=wh, engine=engine,
+                           samples=samples, assets=assets, progress=update)  # fmt: skip
+    if as_json:
+        print(json.dumps(result.as_dict(), indent=1))
+        return
+    print_visibility(Console(), result)
+
+
+def print_visibility(con: Console, result) -> None:
+    """The calibration table: per channel its verdict, r, response and cross-talk."""
+    d = result.as_dict()
+    how = f"through the {d['mapping']} mapping and the rig" if d["mapping"] else "on the shapes"
+    t = Table(title=f"what the tracker sees of each channel, rendered {how}")
+    for col, just in (("channel", "left"), ("verdict", "left"), ("r", "right"),
+                      ("response", "right"), ("also rose", "left")):  # fmt: skip
+        t.add_column(col, justify=just)
+    colour = {"seen": "green", "faint": "yellow", "unseen": "red"}
+    for name, c in d["channels"].items():
+        resp = "—" if c["response"] is None else f"{c['response']:.2f}"
+        also = ", ".join(f"{k} {v:.2f}" for k, v in c["also"].items())
+        t.add_row(name, f"[{colour[c['verdict']]}]{c['verdict']}[/]", f"{c['r']:+.2f}", resp,
+                  escape(also))  # fmt: skip
+    con.print(t)
+    con.print(
+        f"  {d['frames']} frames, face detected in {d['detected']:.1%}: {len(d['seen'])} seen, "
+        f"{len(d['faint'])} faint, {len(d['unseen'])} unseen of {len(d['channels'])} -> "
+        f"{escape(str(Path(d['video']).with_suffix('.json')))}"
+    )
+    for note in d["notes"]:
+        con.print(f"  [yellow]note[/yellow]: {escape(str(note))}")
+
+
 def print_retrack(con: Console, report, title: str | None = None) -> None:
     """The judge's summary: detection, channel agreement, recognition, the virtual respondent."""
     d = report.as_dict()

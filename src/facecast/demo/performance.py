@@ -20,7 +20,7 @@ from facecast.errors import FacecastError
 from facecast.frames import FrameBatch
 from facecast.quat import axis_angle, multiply
 
-__all__ = ["EMOTIONS", "Segment", "held_out", "prototypes", "six_emotions"]
+__all__ = ["EMOTIONS", "Pulse", "Segment", "calibration", "held_out", "prototypes", "six_emotions"]
 
 
 @dataclass(frozen=True)
@@ -37,6 +37,22 @@ class Segment:
 def _smoothstep(x: np.ndarray) -> np.ndarray:
     x = np.clip(x, 0.0, 1.0)
     return x * x * (3.0 - 2.0 * x)
+
+
+def _timeline(names, fps, onset, apex, offset, gap):
+    """Segments one after another, ``gap`` of rest before each and after the last: the frame
+    times, each segment's (name, start, apex start, apex end, end) and its envelope (0 → 1 →
+    0: a smoothstep onset, the hold, a smoothstep offset) at those times."""
+    spans, t = [], gap
+    for name in names:
+        spans.append((name, t, t + onset, t + onset + apex, t + onset + apex + offset))
+        t += onset + apex + offset + gap
+    time = np.arange(round(t * fps) + 1) / fps
+    envelopes = [
+        _smoothstep((time - start) / onset) * (1.0 - _smoothstep((time - apex_end) / offset))
+        for _, start, _, apex_end, _ in spans
+    ]
+    return time, spans, envelopes
 
 
 def six_emotions(
@@ -79,20 +95,14 @@ def six_emotions(
         The timing of each emotion.
     """
     schema = get_schema("arkit52")
-    segments, t = [], gap
     unknown = set(order) - set(EMOTIONS)
     if unknown:
         raise FacecastError(f"unknown emotions {sorted(unknown)} (one of {', '.join(EMOTIONS)})")
-    for name in order:
-        segments.append(Segment(name, t, t + onset, t + onset + apex, t + onset + apex + offset))
-        t += onset + apex + offset + gap
-    n = round(t * fps) + 1
-    time = np.arange(n) / fps
+    time, spans, envelopes = _timeline(order, fps, onset, apex, offset, gap)
+    segments = [Segment(*span) for span in spans]
+    n = len(time)
     weights = np.zeros((n, len(schema)))
-    for seg in segments:
-        env = _smoothstep((time - seg.start) / onset) * (
-            1.0 - _smoothstep((time - seg.apex_end) / offset)
-        )
+    for seg, env in zip(segments, envelopes, strict=True):
         for name, w in prototypes()[seg.emotion].items():
             weights[:, schema.index[name]] += intensity * w * env
     # A blink (0.2 s) in the middle of every neutral gap.
@@ -141,3 +151,62 @@ def held_out(fps: float = 60.0) -> tuple[FrameBatch, list[Segment]]:
         intensity=0.8,
         gaze=(9.0, 18.0),
     )
+
+
+@dataclass(frozen=True)
+class Pulse:
+    """When one channel of a calibration take moves alone: rise start, hold start, hold end,
+    fall end (seconds)."""
+
+    channel: str
+    start: float
+    apex_start: float
+    apex_end: float
+    end: float
+
+
+def calibration(
+    fps: float = 10.0,
+    *,
+    channels: tuple[str, ...] | None = None,
+    onset: float = 0.3,
+    apex: float = 0.5,
+    offset: float = 0.3,
+    gap: float = 0.4,
+    peak: float = 1.0,
+) -> tuple[FrameBatch, list[Pulse]]:
+    """A calibration take: each ARKit channel in turn rises from 0 to ``peak``, holds and falls
+    back while every other channel rests (head still, eyes ahead), so a re-tracked render of it
+    says which channels a tracker can see on the character at all, and how far.
+
+    ``channels`` default: the 43 ARKit channels but the eight eyeLook ones (the gaze is the eye
+    angles' and is judged on its own) and ``tongueOut`` (no tracker here reads it).
+
+    Raises
+    ------
+    FacecastError
+        A channel that is not an ARKit channel, or none at all.
+    """
+    schema = get_schema("arkit52")
+    if channels is None:
+        from facecast.channels import GAZE_CHANNELS
+
+        channels = tuple(c for c in schema.channels if c not in GAZE_CHANNELS and c != "tongueOut")
+    unknown = [c for c in channels if c not in schema.index]
+    if unknown or not channels:
+        raise FacecastError(f"not ARKit channels: {', '.join(unknown) or '(none given)'}")
+    if not 0.0 < peak <= 1.0:
+        raise FacecastError(f"peak {peak:g} is outside (0, 1]")
+    time, spans, envelopes = _timeline(channels, fps, onset, apex, offset, gap)
+    pulses = [Pulse(*span) for span in spans]
+    weights = np.zeros((len(time), len(schema)))
+    for p, env in zip(pulses, envelopes, strict=True):
+        k = schema.index[p.channel]
+        weights[:, k] = np.maximum(weights[:, k], peak * env)
+    batch = FrameBatch(
+        time=time,
+        weights=weights,
+        schema=schema,
+        source={"format": "facecast-demo", "generator": "calibration", "fps": fps},
+    )
+    return batch, pulses

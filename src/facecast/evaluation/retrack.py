@@ -48,11 +48,13 @@ __all__ = [
     "LEVELS",
     "Label",
     "RetrackReport",
+    "Visibility",
     "compare",
     "gaze_weights",
     "read_labels",
     "retrack_take",
     "take_labels",
+    "visibility",
 ]
 
 #: The paper's rating scale (0 = not at all … 5 = very much).
@@ -387,3 +389,101 @@ def retrack_take(
         report.notes.append("no labelled segments (give --labels CSV): no emotions judged")
     report.video, report.reference, report.model = str(video), reference_name, info
     return report
+
+
+#: A channel is *seen* when the tracker's reading follows it (r ≥ 0.5) and moves by at least a
+#: tenth of the input; *faint* when it is not seen but r ≥ 0.3 (a weak trace, or one that hardly
+#: moves); otherwise *unseen*.
+SEEN_R, FAINT_R, SEEN_RESPONSE = 0.5, 0.3, 0.1
+
+
+@dataclass
+class Visibility:
+    """Which channels a tracker can see on a character: a calibration take's render re-tracked
+    (:func:`visibility`)."""
+
+    frames: int
+    detected: float
+    channels: dict[str, dict]
+    notes: list[str] = field(default_factory=list)
+    video: str | None = None
+    mapping: str | None = None
+
+    def verdicts(self, verdict: str) -> list[str]:
+        """The channels with that verdict (``seen``, ``faint``, ``unseen``), in take order."""
+        return [name for name, c in self.channels.items() if c["verdict"] == verdict]
+
+    def as_dict(self) -> dict:
+        return {
+            "video": self.video,
+            "mapping": self.mapping,
+            "frames": self.frames,
+            "detected": self.detected,
+            "channels": self.channels,
+            "seen": self.verdicts("seen"),
+            "faint": self.verdicts("faint"),
+            "unseen": self.verdicts("unseen"),
+            "notes": self.notes,
+        }
+
+
+def visibility(
+    observed: FrameBatch,
+    reference: FrameBatch,
+    *,
+    fps: float | None = None,
+    max_lag: int = 5,
+    move_threshold: float = 0.1,
+) -> Visibility:
+    """What a tracker sees of a calibration take (each channel moving alone:
+    :func:`facecast.demo.performance.calibration`), per channel that moves in ``reference``:
+
+    - ``r`` and ``lag``: as :func:`compare` (the tracker's reading of that channel against the
+      input over the whole take, best lag within ±``max_lag`` frames), so a channel that also
+      rises when others move scores lower;
+    - ``response``: the tracker's reading of the channel at its apex (input ≥ 90 % of its peak)
+      less its reading at rest (every input below 0.02), per unit of input;
+    - ``also``: up to three other channels whose reading rose by ≥ 0.1 at that apex (cross-talk);
+    - ``verdict``: seen, faint or unseen (:data:`SEEN_R`, :data:`FAINT_R`, :data:`SEEN_RESPONSE`).
+    """
+    report = compare(observed, reference, fps=fps, max_lag=max_lag, move_threshold=move_threshold)
+    names = get_schema(_ARKIT).channels
+    obs = observed.weights_in(_ARKIT).astype(np.float64)
+    ref_w = reference.weights_in(_ARKIT).astype(np.float64)
+    t_ref = reference.time
+    t_video = t_ref[0] + np.arange(len(observed)) / report.fps
+    ref = np.stack([np.interp(t_video, t_ref, ref_w[:, k]) for k in range(len(names))], axis=1)
+    seen = observed.tracked.astype(bool)
+    rest = seen & (ref.max(axis=1) < 0.02)
+    notes = list(report.notes)
+    if rest.sum() < 3:
+        notes.append("fewer than 3 frames at rest: readings are not rest-corrected")
+        baseline = np.zeros(len(names))
+    else:
+        baseline = np.median(obs[rest], axis=0)
+    channels: dict[str, dict] = {}
+    # in the take's order: by when each channel first reaches its peak
+    order = sorted(report.channels, key=lambda n: int(np.argmax(ref[:, names.index(n)])))
+    for name in order:
+        c, k = report.channels[name], names.index(name)
+        apex = seen & (ref[:, k] >= 0.9 * ref[:, k].max())
+        if not apex.any():
+            channels[name] = {**c, "response": None, "also": {}, "verdict": "unseen"}
+            continue
+        d = obs[apex].mean(axis=0) - baseline
+        response = float(d[k] / ref[apex, k].mean())
+        others = [j for j in np.argsort(-d) if j != k and d[j] >= 0.1][:3]
+        verdict = (
+            "seen" if c["r"] >= SEEN_R and response >= SEEN_RESPONSE
+            else "faint" if c["r"] >= FAINT_R
+            else "unseen"
+        )  # fmt: skip
+        channels[name] = {
+            "r": c["r"],
+            "lag": c["lag"],
+            "response": round(response, 4),
+            "also": {names[j]: round(float(d[j]), 4) for j in others},
+            "verdict": verdict,
+        }
+    return Visibility(frames=report.frames, detected=report.detected, channels=channels,
+                      notes=notes)  # fmt: skip

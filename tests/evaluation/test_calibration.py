@@ -1,0 +1,118 @@
+"""The calibration take (each ARKit channel alone) and the judge's per-channel reading of it,
+against tracker readings built by hand with known gains, cross-talk and delays."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+from facecast.channels import GAZE_CHANNELS, get_schema
+from facecast.demo.performance import calibration
+from facecast.errors import FacecastError
+from facecast.evaluation.retrack import visibility
+from facecast.frames import FrameBatch
+
+ARKIT = get_schema("arkit52")
+
+
+def test_each_channel_moves_alone_to_its_peak():
+    batch, pulses = calibration(fps=30.0)
+    # all 52 but the eight eyeLook channels and tongueOut, in the schema's order
+    expected = [c for c in ARKIT.channels if c not in GAZE_CHANNELS and c != "tongueOut"]
+    assert [p.channel for p in pulses] == expected and len(expected) == 43
+    w = batch.weights
+    for p in pulses:
+        k = ARKIT.index[p.channel]
+        inside = (batch.time >= p.start) & (batch.time <= p.end)
+        others = np.delete(w[inside], k, axis=1)
+        assert others.max() == 0.0  # nothing else moves while this channel does
+        hold = (batch.time >= p.apex_start) & (batch.time <= p.apex_end)
+        assert np.allclose(w[hold, k], 1.0)
+        assert w[~inside, k].max() == 0.0
+    # pulses never overlap and leave rest between them
+    assert all(a.end < b.start for a, b in itertools.pairwise(pulses))
+    assert (w.max(axis=1) == 0.0).sum() > 3 * len(pulses)
+    assert np.allclose(batch.eyes, 0.0) and np.allclose(batch.head_rotation, [1, 0, 0, 0])
+
+
+def test_calibration_refuses_unknown_channels_and_peaks():
+    with pytest.raises(FacecastError, match="jawWide"):
+        calibration(channels=("jawOpen", "jawWide"))
+    with pytest.raises(FacecastError, match="none given"):
+        calibration(channels=())
+    with pytest.raises(FacecastError, match="peak"):
+        calibration(peak=1.5)
+    batch, _ = calibration(channels=("jawOpen",), peak=0.6)
+    assert batch.weights.max() == pytest.approx(0.6)
+
+
+def _observed(ref: FrameBatch, w: np.ndarray) -> FrameBatch:
+    return FrameBatch(time=ref.time, weights=np.clip(w, 0, 1), schema=ARKIT)
+
+
+def test_visibility_reads_gain_cross_talk_and_blindness():
+    chans = ("jawOpen", "mouthSmileLeft", "browInnerUp", "cheekSquintLeft")
+    ref, _ = calibration(fps=30.0, channels=chans)
+    r = ref.weights.astype(np.float64)
+    ix = ARKIT.index
+    obs = np.full_like(r, 0.05)  # the tracker's reading of the face at rest
+    obs[:, ix["jawOpen"]] += 0.8 * r[:, ix["jawOpen"]]
+    obs[:, ix["mouthSmileLeft"]] += 0.5 * r[:, ix["mouthSmileLeft"]]
+    obs[:, ix["mouthSmileRight"]] += 0.4 * r[:, ix["mouthSmileLeft"]]  # cross-talk
+    # browInnerUp: the tracker never moves (blind); cheekSquintLeft answers the smile instead
+    obs[:, ix["cheekSquintLeft"]] += 0.6 * r[:, ix["mouthSmileLeft"]]
+    v = visibility(_observed(ref, obs), ref)
+    c = v.channels
+    assert list(c) == list(chans)  # take order; only the channels that move
+    assert c["jawOpen"]["verdict"] == "seen" and c["jawOpen"]["r"] > 0.999
+    assert c["jawOpen"]["response"] == pytest.approx(0.8, abs=0.01)
+    assert c["jawOpen"]["also"] == {}
+    assert c["mouthSmileLeft"]["response"] == pytest.approx(0.5, abs=0.01)
+    assert c["mouthSmileLeft"]["also"]["mouthSmileRight"] == pytest.approx(0.4, abs=0.01)
+    assert c["mouthSmileLeft"]["also"]["cheekSquintLeft"] == pytest.approx(0.6, abs=0.01)
+    assert list(c["mouthSmileLeft"]["also"]) == ["cheekSquintLeft", "mouthSmileRight"]
+    assert c["browInnerUp"]["verdict"] == "unseen" and c["browInnerUp"]["response"] == 0.0
+    # its reading rises with another channel, never with its own
+    assert c["cheekSquintLeft"]["verdict"] == "unseen" and c["cheekSquintLeft"]["r"] < 0.3
+    assert abs(c["cheekSquintLeft"]["response"]) < 1e-9
+    assert v.verdicts("seen") == ["jawOpen", "mouthSmileLeft"]
+    d = v.as_dict()
+    assert d["unseen"] == ["browInnerUp", "cheekSquintLeft"] and d["detected"] == 1.0
+
+
+def test_visibility_finds_a_delay_and_a_faint_channel():
+    chans = ("jawOpen", "eyeBlinkLeft", "browDownLeft", "eyeWideLeft")
+    ref, _ = calibration(fps=30.0, channels=chans)
+    r = ref.weights.astype(np.float64)
+    ix = ARKIT.index
+    obs = np.zeros_like(r)
+    obs[3:, ix["jawOpen"]] = 0.7 * r[:-3, ix["jawOpen"]]  # the tracker three frames late
+    obs[:, ix["eyeBlinkLeft"]] = r[:, ix["eyeBlinkLeft"]]
+    # browDownLeft: a faint trace of the input under the tracker's own noise
+    rng = np.random.default_rng(7)
+    k = ix["browDownLeft"]
+    obs[:, k] = 0.08 * r[:, k] + rng.normal(0.3, 0.06, len(r))
+    # eyeWideLeft: followed exactly but by a twentieth of the input: it hardly moves
+    obs[:, ix["eyeWideLeft"]] = 0.05 * r[:, ix["eyeWideLeft"]]
+    v = visibility(_observed(ref, obs), ref)
+    wide = v.channels["eyeWideLeft"]
+    assert wide["r"] > 0.999 and wide["response"] == pytest.approx(0.05, abs=0.005)
+    assert wide["verdict"] == "faint"
+    jaw = v.channels["jawOpen"]
+    assert jaw["lag"] == -3 and jaw["r"] > 0.999 and jaw["verdict"] == "seen"
+    brow = v.channels["browDownLeft"]
+    expected_r = np.corrcoef(obs[:, k], r[:, k])[0, 1]  # NumPy's r of the same two series
+    assert brow["r"] == pytest.approx(expected_r, abs=0.05)
+    assert 0.3 <= expected_r < 0.5 and brow["verdict"] == "faint"
+
+
+def test_lost_face_frames_are_left_out():
+    ref, _ = calibration(fps=30.0, channels=("jawOpen",))
+    obs = ref.weights.astype(np.float64).copy()
+    tracked = np.ones(len(ref), bool)
+    tracked[::4] = False
+    obs[~tracked] = 0.9  # what a lost frame would read, if it were counted
+    v = visibility(FrameBatch(time=ref.time, weights=obs, schema=ARKIT, tracked=tracked), ref)
+    assert v.detected == pytest.approx(tracked.mean(), abs=1e-3)
+    assert v.channels["jawOpen"]["r"] > 0.999
+    assert v.channels["jawOpen"]["response"] == pytest.approx(1.0, abs=0.01)
