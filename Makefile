@@ -114,13 +114,10 @@ test:
 	$(SETUP) lint debian-packages blender-env node-tools addon
 	$(PY) -m pytest -q -n 2 --dist loadgroup
 
+# `make bench BENCH_ARGS=--write-readme` writes the figures into the README's bench blocks
 bench: $(STAMP) blender-env
-	$(PY) benchmarks/retarget.py
-	$(PY) benchmarks/capture.py
-	$(PY) benchmarks/character.py
-	$(PY) benchmarks/simplify.py
-	$(PY) benchmarks/blender.py
-	$(PY) benchmarks/retrack.py
+	for b in retarget capture character simplify blender retrack calibrate batch; do \
+		$(PY) benchmarks/$$b.py $(BENCH_ARGS) || exit 1; done
 
 clean:
 	rm -rf $(VENV) $(BLENDER_VENV) $(BLENDER5_VENV) $(BLENDER42_VENV) build dist src/*.egg-info .pytest_cache .ruff_cache

@@ -2,12 +2,27 @@
 
 from __future__ import annotations
 
+import argparse
 import re
 import time
 from collections.abc import Callable
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+#: The bpy 4.5 wheel's Python (``make blender-env``), which the Blender benchmarks render with.
+BLENDER = ROOT / ".venv-blender/bin/python"
+
+
+def readme_args(doc: str) -> argparse.Namespace:
+    """The arguments of a benchmark that takes only ``--write-readme``."""
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
+    ap.add_argument("--write-readme", action="store_true")
+    return ap.parse_args()
+
+
+def require_blender() -> None:
+    if not BLENDER.exists():
+        raise SystemExit("needs the bpy 4.5 wheel (make blender-env)")
 
 
 def best(fn: Callable[[], object], repeat: int = 3) -> float:

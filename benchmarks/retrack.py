@@ -21,7 +21,6 @@ Usage: ``python benchmarks/retrack.py [--write-readme]``.
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import subprocess
@@ -31,9 +30,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from common import ROOT, write_readme_block
-
-BLENDER = ROOT / ".venv-blender/bin/python"
+from common import BLENDER, readme_args, require_blender, write_readme_block
 
 
 def render(take: Path, video: Path, size: str, direct: bool = False) -> float:
@@ -115,13 +112,10 @@ def judge_take(tmp: Path, name: str, batch, segments) -> tuple[dict, dict]:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--write-readme", action="store_true")
-    args = ap.parse_args()
+    args = readme_args(__doc__)
     from facecast.demo.performance import held_out, six_emotions
 
-    if not BLENDER.exists():
-        raise SystemExit("needs the bpy 4.5 wheel (make blender-env)")
+    require_blender()
     speeds, results = {}, {}
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
