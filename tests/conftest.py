@@ -37,3 +37,28 @@ def wait_until_listening(proc, timeout: float = 60.0) -> str:
         proc.kill()
         raise AssertionError(f"the receiver never said it was listening: {''.join(read)!r}")
     return "".join(read)
+
+
+#: The test files that take longest (a minute or more of one worker each, measured with
+#: ``--durations``), longest first. Under ``make test`` (pytest-xdist, ``--dist loadgroup``) the
+#: workers take work in collection order, so these start first and the short tests fill the
+#: other worker around them, instead of one long group running alone at the end.
+LONG_FIRST = (
+    "tests/blender/test_judge.py",
+    "tests/transport/test_soak.py",
+    "tests/batch/test_batch.py",
+    "tests/blender/test_cli_blender.py",
+    "tests/character/test_error_and_solve.py",
+    "tests/blender/test_operators.py",
+    "tests/blender/test_phone_to_interchange.py",
+)
+
+
+def pytest_collection_modifyitems(session, config, items) -> None:
+    rank = {path: i for i, path in enumerate(LONG_FIRST)}
+
+    def key(item) -> int:
+        path = Path(str(item.path)).resolve().relative_to(ROOT).as_posix()
+        return rank.get(path, len(LONG_FIRST))
+
+    items.sort(key=key)  # stable: the order inside each file and among the rest is kept
