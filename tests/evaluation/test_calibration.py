@@ -116,3 +116,23 @@ def test_lost_face_frames_are_left_out():
     assert v.detected == pytest.approx(tracked.mean(), abs=1e-3)
     assert v.channels["jawOpen"]["r"] > 0.999
     assert v.channels["jawOpen"]["response"] == pytest.approx(1.0, abs=0.01)
+
+
+def test_the_command_refuses_bad_channels_and_mappings_before_making_anything(tmp_path):
+    import subprocess
+    import sys
+
+    for args, expected in (
+        (["--channels", "jawOpen,jawWide"], "jawWide"),
+        (["--channels", " , "], "none given"),
+        (["--mapping", "no-such-mapping"], "no-such-mapping"),
+        (["--size", "10x10"], "--size"),
+    ):
+        out = tmp_path / "cal"
+        proc = subprocess.run(
+            [sys.executable, "-m", "facecast", "eval", "calibrate", str(out), *args],
+            capture_output=True, text=True,
+        )  # fmt: skip
+        lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+        assert proc.returncode == 1 and len(lines) == 1 and expected in lines[0], proc.stderr
+        assert "Traceback" not in proc.stderr and not out.exists()
