@@ -50,12 +50,11 @@ def main() -> None:
     def also(c):
         return ", ".join(f"{k} {v:.2f}" for k, v in c["also"].items()) or "—"
 
+    def resp(c):
+        return "—" if c["response"] is None else f"{c['response']:.2f}"
+
     for name, d in direct["channels"].items():
         g = rig["channels"][name]
-
-        def resp(c):
-            return "—" if c["response"] is None else f"{c['response']:.2f}"
-
         lines.append(
             f"| {name} | {d['r']:+.2f} | {resp(d)} | {d['verdict']} | {also(d)} | {g['r']:+.2f} "
             f"| {resp(g)} | {g['verdict']} | {also(g)} |"

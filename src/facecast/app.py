@@ -242,50 +242,48 @@ def calibrate(
     progress: Callable[[str, int, int | None], None] | None = None,
 ):
     """Which ARKit channels a face tracker can see on the character: the calibration take
-    (:func:`facecast.demo.performance.calibration`, each channel alone) rendered directly on the
+    (:func:`facecast.demo.performance.calibration`, each channel alone), rendered directly on the
     shapes — or, with ``mapping``, through that mapping and the face board — into the folder
-    ``output`` (``calibration.fctake``, ``calibration.mp4``, ``calibration.json``), re-tracked
-    with MediaPipe and read per channel (:func:`facecast.evaluation.retrack.visibility`).
-    ``samples`` as for :func:`render_take`; ``progress(stage, done, total)`` for the render and
-    the re-tracking. Returns the :class:`~facecast.evaluation.retrack.Visibility`.
+    ``output`` (made if absent: ``calibration.fctake``, ``calibration.mp4``,
+    ``calibration.json``), re-tracked with MediaPipe and read per channel
+    (:func:`facecast.evaluation.retrack.visibility`). ``samples`` as for :func:`render_take`;
+    ``progress(stage, done, total)`` for the render and the re-tracking. Returns the
+    :class:`~facecast.evaluation.retrack.Visibility`.
 
     Raises
     ------
     FacecastError
-        ``output`` is not a folder, an unknown channel or mapping, no Blender or tracker.
+        An unknown channel, mapping or engine (before anything is written), ``output``'s parent
+        folder missing, no Blender or tracker.
     """
     import json
 
+    from facecast.anim.ops import baked
     from facecast.demo.performance import calibration
     from facecast.evaluation.retrack import visibility
-    from facecast.pipeline import bake_take
     from facecast.retarget import DEFAULT_MAPPING
     from facecast.sources.mediapipe import read_video
-    from facecast.takes import Take, load_take
+    from facecast.takes import Take
     from facecast.textfiles import write_atomic
 
-    out = Path(output)
-    if not out.is_dir():
-        raise FacecastError("the output folder does not exist", file=str(out))
     _check_engine(engine)
     batch, pulses = calibration(fps, channels=channels)
-    raw = out / "calibration_raw.fctake"
-    take = out / "calibration.fctake"
-    Take.from_frames(batch, meta={"calibration": [[p.channel, p.start, p.end] for p in pulses]}
-                     ).save(raw)  # fmt: skip
-    try:
-        bake_take(raw, fps, mapping or DEFAULT_MAPPING, output=take)
-    finally:
-        raw.unlink(missing_ok=True)
+    meta = {"calibration": [[p.channel, p.start, p.end] for p in pulses]}
+    take = baked(Take.from_frames(batch, meta=meta), fps, mapping or DEFAULT_MAPPING)
+    out = Path(output)
+    if not out.parent.is_dir():
+        raise FacecastError("the output folder's parent does not exist", file=str(out))
+    out.mkdir(exist_ok=True)
+    path = take.save(out / "calibration.fctake")
     video = out / "calibration.mp4"
 
     def stage(name: str):
         return None if progress is None else lambda done, total: progress(name, done, total)
 
-    render_take(take, video, engine=engine, size=size, assets=assets, direct=mapping is None,
+    render_take(path, video, engine=engine, size=size, assets=assets, direct=mapping is None,
                 progress=stage("rendering"), samples=samples)  # fmt: skip
     observed = read_video(str(video), progress=stage("re-tracking"))
-    result = visibility(observed, load_take(take).frames)
+    result = visibility(observed, take.frames)
     result.video, result.mapping = str(video), mapping
     write_atomic(out / "calibration.json", json.dumps(result.as_dict(), indent=1) + "\n")
     return result

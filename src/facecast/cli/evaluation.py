@@ -286,14 +286,6 @@ def calibrate_cmd(
     wh = parse_size(size)
     render_samples(engine, samples)
     names = None if channels is None else tuple(c.strip() for c in channels.split(",") if c.strip())
-    from facecast.demo.performance import calibration
-    from facecast.retarget.mapping import load_mapping
-
-    calibration(channels=names)  # bad channels and mappings are refused before any file is made
-    if mapping is not None:
-        load_mapping(mapping)
-    if not output.exists() and output.parent.is_dir():
-        output.mkdir()
     bars: dict[str, object] = {}
     with ExitStack() as stack:
 
