@@ -130,6 +130,14 @@ def test_cli_evaluate_solve_heatmap_info(tmp_path, model):
     r = run("mapping", "solve", "--source-schema", "faceshift51", "-o", tmp_path / "fs.json")
     assert r.returncode == 0 and "standard poses: mean" in r.stderr
     assert load_mapping(tmp_path / "fs.json").source_schema == "faceshift51"
+    for sides, lid in (("performer", "PUpLid_L"), ("base", "PUpLid_R")):
+        r = run("mapping", "refit", "--sides", sides, "-o", tmp_path / f"{sides}.json")
+        assert r.returncode == 0 and "standard poses: mean 0.639" in r.stderr, r.stderr
+        fit = load_mapping(tmp_path / f"{sides}.json")
+        assert {e.control for e in fit.entries if e.source == "EyeBlink_L"} == {lid}
+    r = run("mapping", "refit", "--sides", "mirror", "-o", tmp_path / "bad.json")
+    assert r.returncode == 1 and "sides must be" in r.stderr
+    assert not (tmp_path / "bad.json").exists()
     r = run("mapping", "heatmap", "--mapping", "auto", "--pose", "fear", "-o", tmp_path / "e.png")
     assert r.returncode == 0 and (tmp_path / "e.png").read_bytes()[:4] == b"\x89PNG"
     r = run("mapping", "heatmap", "--pose", "grin", "-o", tmp_path / "x.png")
@@ -143,14 +151,22 @@ def test_cli_evaluate_solve_heatmap_info(tmp_path, model):
     assert [p["pose"] for p in json.loads(r.stdout)["poses"]] == ["row 1", "row 2"]
 
 
+def _other_side(name):
+    for a, b in (("_L", "_R"), ("_R", "_L")):
+        if name.endswith(a):
+            return name[: -len(a)] + b
+    return name
+
+
 def test_refit_keeps_the_authors_entries_and_lowers_the_error(model):
-    """``paper-fit``: only entries of the paper's matrix (same source, control and axes), the
-    paper's steps, the paper's side swap; measured closer to the directly driven face."""
+    """``paper-fit``: only entries of the paper's matrix (same source and axes; each control on
+    the performer's side, the paper's left/right swap undone), the paper's steps; measured
+    closer to the directly driven face."""
     from facecast.retarget.solve import refit
 
     paper = load_mapping("paper")
     fit = refit(paper, model)
-    allowed = {(e.source, e.control): e.offset for e in paper.entries}
+    allowed = {(e.source, _other_side(e.control)): e.offset for e in paper.entries}
     for e in fit.entries:
         assert (e.source, e.control) in allowed, (e.source, e.control)
         base = allowed[(e.source, e.control)]
@@ -159,21 +175,28 @@ def test_refit_keeps_the_authors_entries_and_lowers_the_error(model):
     rows = {}
     for e in fit.entries:
         rows.setdefault(e.source, {})[e.control] = e.offset
-    # FaceShift's right blink closes the MHX left lid, as in the authors' add-on, at full travel
-    # of the compressed slider (log_3.5(1 + d) = 0.25)
-    assert set(rows["EyeBlink_R"]) == {"PUpLid_L"}
-    assert rows["EyeBlink_R"]["PUpLid_L"][2] == pytest.approx(compress_inverse(0.25), abs=2e-3)
+    # FaceShift's right blink closes the character's right lid (the paper's add-on: the left),
+    # at full travel of the compressed slider (log_3.5(1 + d) = 0.25)
+    assert set(rows["EyeBlink_R"]) == {"PUpLid_R"}
+    assert rows["EyeBlink_R"]["PUpLid_R"][2] == pytest.approx(compress_inverse(0.25), abs=2e-3)
     # the smile no longer raises the upper lip and shrugs the lower one (the paper's smirk)
-    assert set(rows["MouthSmile_L"]) <= {"PMouth_R", "PCheek_R"}
+    assert set(rows["MouthSmile_L"]) <= {"PMouth_L", "PCheek_L"}
     poses = standard_poses()
     before = mapping_error(paper, poses=poses, model=model)
     after = mapping_error(fit, poses=poses, model=model)
-    assert after.overall["mean_mm"] < 0.85 * before.overall["mean_mm"]
+    assert after.overall["mean_mm"] < 0.5 * before.overall["mean_mm"]
+    # keeping the swap fits each channel to the other side's shape: further from the direct face
+    kept = refit(paper, model, sides="base")
+    assert {e.control for e in kept.entries if e.source == "EyeBlink_R"} == {"PUpLid_L"}
+    swapped = mapping_error(kept, poses=poses, model=model)
+    assert after.overall["mean_mm"] < 0.6 * swapped.overall["mean_mm"]
     shipped = load_mapping("paper-fit")
     key = {(e.source, e.control): e.offset for e in shipped.entries}
     again = {(e.source, e.control): e.offset for e in fit.entries}
     assert key.keys() == again.keys()
     assert max(abs(a - b) for k in key for a, b in zip(key[k], again[k], strict=True)) < 1e-3
+    with pytest.raises(MappingError, match="sides"):
+        refit(paper, model, sides="mirror")
 
 
 def test_refit_of_an_unmirrored_mapping_stays_on_its_side(model):

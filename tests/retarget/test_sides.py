@@ -3,8 +3,8 @@ and the face board, read off the shape weights the board's drivers compute (the 
 reference, tested against Blender in tests/blender). ARKit names sides as the performer's own
 (Apple: eyeBlinkLeft closes the left eye), and so do the character's ARKit shapes (the direct
 render of eyeBlinkLeft is read as eyeBlinkLeft by MediaPipe: README, `eval calibrate`).
-`paper` and `paper-fit` keep the authors' FaceShift L→R swap and so mirror the performer
-(a known limit, README); `auto` keeps the sides."""
+`paper` keeps the authors' FaceShift L→R swap and so mirrors the performer (the paper's add-on,
+as published); `paper-fit` (the default) and `auto` keep the performer's sides."""
 
 import numpy as np
 import pytest
@@ -48,14 +48,14 @@ def _other(name):
     return name.replace("Left", "Right") if "Left" in name else name.replace("Right", "Left")
 
 
-def test_auto_keeps_the_performers_sides(tmp_path):
-    for channel, w in _driven(tmp_path, "auto").items():
+@pytest.mark.parametrize("mapping", ["auto", "paper-fit"])
+def test_auto_and_paper_fit_keep_the_performers_sides(tmp_path, mapping):
+    for channel, w in _driven(tmp_path, mapping).items():
         assert w[channel] > 0.9 and w[_other(channel)] < 0.05, (channel, w[channel])
 
 
-@pytest.mark.parametrize("mapping", ["paper", "paper-fit"])
-def test_the_papers_mappings_mirror_one_sided_channels(tmp_path, mapping):
-    for channel, w in _driven(tmp_path, mapping).items():
+def test_the_papers_mapping_mirrors_one_sided_channels(tmp_path):
+    for channel, w in _driven(tmp_path, "paper").items():
         assert w[_other(channel)] > 0.5 and w[_other(channel)] > 1.5 * w[channel], (
             channel, w[channel], w[_other(channel)],
         )  # fmt: skip

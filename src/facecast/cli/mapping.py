@@ -150,6 +150,11 @@ def refit_cmd(
     output: Path = typer.Option(..., "-o", "--output", help="Mapping file to write."),
     base: str = typer.Option("paper", "--mapping", "-m", help="The mapping to re-fit."),
     ridge: float = typer.Option(1e-3, help="Tikhonov weight keeping rows small."),
+    sides: str = typer.Option(
+        "performer",
+        help="For a mapping that drives the other side's controls (the paper's): performer "
+        "(move its entries to the performer's side) or base (keep the swap: a mirror).",
+    ),
 ) -> None:
     """Re-fit a mapping to the CC0 face keeping its art direction: the same entries (controls
     and axes), their values re-solved so the rig reproduces each source shape."""
@@ -157,7 +162,7 @@ def refit_cmd(
     from facecast.retarget.solve import refit
 
     before = mapping_error(base).overall
-    m = refit(base, ridge=ridge)
+    m = refit(base, ridge=ridge, sides=sides)
     m.save(output)
     o = mapping_error(m).overall
     plain(stderr=True).print(

@@ -196,14 +196,29 @@ def refit(
     ridge: float = 1e-3,
     threshold: float = 1e-3,
     mapping_id: str | None = None,
+    sides: str = "performer",
 ) -> Mapping:
     """``base`` re-solved for the CC0 face, keeping its art direction: every row keeps the
     base's entries (the same controls and axes) and only their values change (sign included), to
     the bounded least-squares values whose drivers reproduce the source shape's CC0 offsets best
-    (FaceShift channels: their ARKit counterpart's shape; the other side's when the base swaps
-    sides, as the paper's add-on does). The base's steps stay as they are (log compression, the
-    brows' range gain, jaw, head, gaze); sources with no CC0 shape keep their row. Entries
-    solved below ``threshold`` (control units) are dropped (listed in the description)."""
+    (FaceShift channels: their ARKit counterpart's shape). The base's steps stay as they are
+    (log compression, the brows' range gain, jaw, head, gaze); sources with no CC0 shape keep
+    their row. Entries solved below ``threshold`` (control units) are dropped (listed in the
+    description).
+
+    ``sides`` matters for a base that drives the other side's controls, as the paper's add-on
+    does (mhx-face-panel §9.9): ``"performer"`` (default) moves every sided control of its
+    entries to the other side, so each channel moves the performer's own side (ARKit names sides
+    as the performer's, and so do the character's shapes); ``"base"`` keeps the swap and fits
+    each channel to the other side's shape (the character mirrors the performer).
+
+    Raises
+    ------
+    MappingError
+        ``sides`` is neither.
+    """
+    if sides not in ("performer", "base"):
+        raise MappingError(f"sides must be 'performer' or 'base', not {sides!r}")
     base = base if isinstance(base, Mapping) else load_mapping(base)
     model = model or FaceModel.load()
     rig = load_rig(base.rig)
@@ -219,8 +234,13 @@ def refit(
         shape_of = {p.src: p.dst for p in conversion_pairs(base.source_schema, "arkit52")}
     data = base.to_dict()
     mirrored = _swaps_sides(data["entries"])
-    if mirrored:  # the paper drives the other side (mhx-face-panel §9.9): so does its refit
+    if mirrored and sides == "base":  # the other side's shape, as the base drives it
         shape_of = {k: _mirror(v) for k, v in shape_of.items()}
+    elif mirrored:  # the same entries on the performer's side
+        data["entries"] = [{**e, "control": _mirror(e["control"])} for e in data["entries"]]
+        moved = [_mirror(c) for c in gain.controls]
+        if set(moved) != set(gain.controls):  # the paper's brows gain both sides: unchanged
+            data["steps"]["range_gain"]["controls"] = moved
     by_source: dict[str, list[dict]] = {}
     for e in data["entries"]:
         by_source.setdefault(e["source"], []).append(e)
@@ -256,13 +276,20 @@ def refit(
             else:
                 dropped.append(f"{source}→{e['control']}")
     mid = mapping_id or f"{base.id}-fit"
+    side_note = ""
+    if mirrored and sides == "performer":
+        side_note = (" Sides: the performer's (the base's left/right swap undone: every sided "
+                     "control moved to the other side).")  # fmt: skip
+    elif mirrored:
+        side_note = " Sides: the base's left/right swap kept (the character mirrors the performer)."
     data.update(
         id=mid,
         description=(
             f"{base.id} re-fitted to the CC0 face by facecast: the authors' entries (the same "
             "controls and axes), their values re-solved by bounded least squares so that "
             f"the rig reproduces each source shape's CC0 offsets (ridge {ridge:g}); steps as in "
-            f"{base.id}." + (f" Solved to 0 and dropped: {', '.join(dropped)}." if dropped else "")
+            f"{base.id}.{side_note}"
+            + (f" Solved to 0 and dropped: {', '.join(dropped)}." if dropped else "")
         ),
         provenance=f"facecast mapping refit {base.id} (facecast.retarget.solve.refit)",
         entries=entries,
