@@ -13,7 +13,8 @@ intensity, other timing, tracker noise, a gaze three times as wide) — each bak
 ``paper``, ``paper-fit`` and ``auto`` mappings and rendered through the face board, and rendered
 ``--direct`` (the tracker's weights on the shapes, no mapping or rig), all with Workbench at
 320×240 through the bpy 4.5 wheel, then re-tracked: faces detected, mean r over the moving
-channels, the gaze's r (the eyeLook channels), emotions recognised of 6, the virtual
+channels, the gaze's r (the eyeLook channels; and on the frames where the take's eyes are open,
+blinks left out), emotions recognised of 6, the virtual
 respondent's J against the ideal table, and what the rig costs (mean r rig / direct).
 
 Usage: ``python benchmarks/retrack.py [--write-readme]``.
@@ -106,7 +107,8 @@ def judge_take(tmp: Path, name: str, batch, segments) -> tuple[dict, dict]:
     for kind, (take, video) in videos.items():
         r = reports[kind] = retrack(video, take)
         print(f"{name} {kind}: detected {r.detected:.2f}, mean r {r.mean_r:.3f}, gaze r "
-              f"{r.gaze_r:.3f}, recognised {r.recognised}/6 {r.emotions}, J {r.jaccard:.3f}",
+              f"{r.gaze_r:.3f} (open {r.gaze_r_open:.3f}), recognised {r.recognised}/6 "
+              f"{r.emotions}, J {r.jaccard:.3f}",
               flush=True)  # fmt: skip
     return reports, videos
 
@@ -147,8 +149,9 @@ def main() -> None:
     lines += [
         "",
         "| take (Workbench 320×240) | driven by | faces detected | mean r (channels) | gaze r "
-        "(eyeLook) | emotions recognised of 6 | virtual respondent J | mean r rig / direct |",
-        "|---|---|---|---|---|---|---|---|",
+        "(eyeLook) | gaze r, eyes open | emotions recognised of 6 | virtual respondent J | "
+        "mean r rig / direct |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for take, rows in results.items():
         for kind, r in rows.items():
@@ -156,8 +159,8 @@ def main() -> None:
             cost = "—" if kind == "direct" else f"{r.mean_r / rows['direct'].mean_r:.2f}×"
             lines.append(
                 f"| {take} | {NAMES[kind]} | {r.detected:.2f} | {r.mean_r:.3f} "
-                f"({len(r.channels)}) | {r.gaze_r:.3f} | {r.recognised} (missed: {missed}) | "
-                f"{r.jaccard:.3f} | {cost} |"
+                f"({len(r.channels)}) | {r.gaze_r:.3f} | {r.gaze_r_open:.3f} | {r.recognised} "
+                f"(missed: {missed}) | {r.jaccard:.3f} | {cost} |"
             )
     for take, rows in results.items():
         blind = sorted(c for c, v in rows["direct"].channels.items() if v["r"] < 0.3)

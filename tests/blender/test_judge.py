@@ -86,13 +86,16 @@ def _retrack(video, take, *extra):
 #   direct:     detected 1.00, mean r 0.508, gaze r 0.81, recognised 6 of 6, J 0.65.
 # With the default 8 samples (make demo, the README): rig 0.545, gaze 0.82, 5 of 6, J 0.68;
 # direct 0.532, gaze 0.82, 6 of 6, J 0.65 — the same emotions read, the same Jaccard.
+# Again on 2026-12-20 (FXAA), paper-fit on the performer's sides: rig 0.525, gaze r 0.74 (0.77
+# with the eyes open), 5 of 6 (fear read as surprise), J 0.68; direct 0.493 (the same render:
+# the judge's run-to-run spread, README), gaze 0.75, 6 of 6, J 0.65.
 # Issue 12 asks for 6 of 6 and mean r ≥ 0.75 from the default mapping: not reached (README).
 # (The grey character before painted eyes, brows, lips, lashes and teeth: rig 0.51, 4 of 6,
 # J 0.59; direct 0.42, 3 of 6, J 0.55.)
 MEASURED = {
     "rig": {"detected": 1.0, "mean_r": 0.50, "recognised": 5, "jaccard": 0.64,
             "must": {"happiness", "anger", "disgust", "surprise", "sadness"}},
-    "direct": {"detected": 1.0, "mean_r": 0.49, "recognised": 5, "jaccard": 0.6,
+    "direct": {"detected": 1.0, "mean_r": 0.47, "recognised": 5, "jaccard": 0.6,
                "must": {"happiness", "anger", "disgust", "surprise", "sadness"}},
 }  # fmt: skip
 
@@ -164,6 +167,46 @@ def test_the_rendered_eyes_follow_the_takes_gaze(gaze_take, mode):
     assert len(looks) == 8 and d["detected"] == 1.0
     assert min(v["r"] for v in looks.values()) >= 0.7, looks
     assert d["gaze_r"] >= 0.8
+
+
+@pytest.fixture(scope="module")
+def held_out_take(tmp_path_factory):
+    """Like the held-out performance nothing was tuned on (``demo.performance.held_out``: its
+    order, 80 % intensity, tracker noise, the gaze three times as wide, ±9° pitch and ±18° yaw),
+    at the short timing of this file's take; labelled, baked with the default mapping."""
+    require_assets()
+    batch, segments = six_emotions(
+        onset=0.25, apex=0.5, offset=0.25, gap=0.3, noise=0.02, rng=np.random.default_rng(7),
+        order=("fear", "happiness", "sadness", "surprise", "disgust", "anger"), intensity=0.8,
+        gaze=(9.0, 18.0),
+    )  # fmt: skip
+    path = tmp_path_factory.mktemp("held") / "held.fctake"
+    labels = [[s.start, s.end, s.emotion] for s in segments]
+    Take.from_frames(batch, meta={"labels": labels}).save(path)
+    bake_take(path, FPS, DEFAULT_MAPPING)
+    return path
+
+
+@pytest.mark.xdist_group("judge-held")  # its own render: free to run beside the others
+def test_the_eyes_follow_a_wide_gaze_among_the_emotions(held_out_take):
+    """Issue 12's gaze line on a take with emotions, blinks and a wide gaze: with the eyes open
+    the eyeLook channels follow with r ≥ 0.7 (the default 8 samples). Over every frame the
+    blinks, read as looks down, pull the vertical channels down (README, "The judge").
+    Measured 2026-12-20: gaze_r_open 0.82 (vertical channels 0.67–0.73, horizontal 0.93–0.95),
+    gaze r 0.67; with the noise seeded 8 and 9 instead of 7: 0.79 and 0.85 open, 0.66 and 0.68."""
+    python = VERSIONS["4.5"]
+    if not python.exists():
+        pytest.skip("the bpy 4.5 wheel is not installed (make blender-env)")
+    pytest.importorskip("mediapipe", reason="needs facecast[mediapipe] (make installs it)")
+    video = held_out_take.with_name("held.mp4")
+    proc = _cli("render", str(held_out_take), "-o", str(video), "--size", "320x240",
+                python=python)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    d = _retrack(video, held_out_take)
+    looks = {k: v for k, v in d["channels"].items() if k.startswith("eyeLook")}
+    assert len(looks) == 8 and d["detected"] == 1.0
+    assert d["gaze_r_open"] >= 0.7, looks
+    assert d["gaze_r_open"] > d["gaze_r"]  # the blinks cost the whole-take figure
 
 
 def test_the_judge_refuses_the_wrong_take_and_says_what_is_short(renders, judged, labelled_take):

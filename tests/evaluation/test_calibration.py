@@ -136,3 +136,30 @@ def test_the_command_refuses_bad_channels_and_mappings_before_making_anything(tm
         lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
         assert proc.returncode == 1 and len(lines) == 1 and expected in lines[0], proc.stderr
         assert "Traceback" not in proc.stderr and not out.exists()
+
+
+def test_the_reference_face_tool_finds_icts_shape_for_each_arkit_channel(tmp_path):
+    """tools/judge_reference_face.py reads an ICT FaceKit checkout (not on a registry, so the
+    tool is not run here): its ARKit → ICT file naming, on a folder laid out like ICT's."""
+    import sys
+
+    from tests.conftest import ROOT
+
+    sys.path.insert(0, str(ROOT / "tools"))
+    try:
+        from judge_reference_face import ict_files, read_obj
+    finally:
+        sys.path.remove(str(ROOT / "tools"))
+    folder = tmp_path / "FaceXModel"
+    folder.mkdir()
+    for name in ("eyeBlink_L", "eyeBlink_R", "jawLeft", "browInnerUp_L", "browInnerUp_R",
+                 "cheekPuff_L"):  # fmt: skip
+        (folder / f"{name}.obj").write_text("v 1 2 3\nv 4 5 6\nf 1 2 1\n")
+    assert ict_files("eyeBlinkLeft", folder) == [folder / "eyeBlink_L.obj"]
+    assert ict_files("eyeBlinkRight", folder) == [folder / "eyeBlink_R.obj"]
+    assert ict_files("jawLeft", folder) == [folder / "jawLeft.obj"]  # ICT's name as it is
+    assert ict_files("browInnerUp", folder) == [folder / f"browInnerUp_{s}.obj" for s in "LR"]
+    assert ict_files("cheekPuff", folder) == []  # half a pair is not the channel
+    assert ict_files("tongueOut", folder) == []
+    v, f = read_obj(folder / "jawLeft.obj", faces=True)
+    assert v.tolist() == [[1, 2, 3], [4, 5, 6]] and f == [[0, 1, 0]]

@@ -135,6 +135,42 @@ def test_the_gaze_is_judged_from_the_eye_angles_and_a_mirrored_look_fails(perfor
     assert "eyeLookOutLeft" not in rep.channels and "eyeLookUpLeft" in rep.channels
 
 
+def test_the_open_eyed_gaze_leaves_out_the_blinks_a_tracker_reads_as_a_look_down(performance):
+    """A reading that follows the gaze exactly but for the blinks, where it reads the closing
+    lids as a look down (what MediaPipe does: eval calibrate): gaze_r suffers, gaze_r_open —
+    the frames where the reference's eyes are open, two frames either side of a blink left out
+    — is the exact reading's 1, and it leaves out exactly those frames."""
+    ref, _ = performance
+    fps = 30.0
+    eyes = ref.eyes.copy()
+    eyes[:, 0] = eyes[:, 2] = 10.0 * np.sin(2 * np.pi * ref.time / 2.0)  # up and down
+    weights = ref.weights.copy()  # the gaze in the eye angles only
+    weights[:, [ref.schema.index[c] for c in GAZE_CHANNELS]] = 0.0
+    moving = FrameBatch(time=ref.time, weights=weights, schema=ref.schema, eyes=eyes)
+    t = np.arange(int(ref.time[-1] * fps) + 1) / fps
+    w = _at(moving, t)
+    blink = np.maximum(w[:, ARKIT.index["eyeBlinkLeft"]], w[:, ARKIT.index["eyeBlinkRight"]])
+    assert (blink >= 0.1).sum() > 10  # the demo blinks between emotions
+    for name in ("eyeLookDownLeft", "eyeLookDownRight"):
+        w[:, ARKIT.index[name]] = np.maximum(w[:, ARKIT.index[name]], 0.9 * blink)
+    rep = compare(_reading(w, fps), moving, fps=fps)
+    down = rep.channels["eyeLookDownLeft"]
+    assert down["r"] < 0.8 and down["r_open"] > 0.999
+    assert rep.channels["eyeLookInLeft"]["r_open"] > 0.999  # untouched channels stay exact
+    assert rep.gaze_r < rep.gaze_r_open and rep.gaze_r_open > 0.999
+    assert "r_open" not in rep.channels["jawOpen"] and rep.as_dict()["gaze_r_open"] > 0.999
+    # the oracle: r over the open frames, computed by hand (closed = blink ≥ 0.1, ± 2 frames)
+    closed = np.zeros(len(t), bool)
+    for i in np.flatnonzero(blink >= 0.1):
+        closed[max(i - 2, 0) : i + 3] = True
+    k = ARKIT.index["eyeLookUpLeft"]
+    noisy = w.copy()
+    noisy[:, k] = np.clip(noisy[:, k] + np.random.default_rng(1).normal(0, 0.05, len(t)), 0, 1)
+    rep2 = compare(_reading(noisy, fps), moving, fps=fps, max_lag=0)
+    want = np.corrcoef(noisy[~closed, k], _at(moving, t)[~closed, k])[0, 1]
+    assert rep2.channels["eyeLookUpLeft"]["r_open"] == pytest.approx(want, abs=1e-4)
+
+
 def _oracle_jaccard(levels: dict[str, int], intended: str) -> float:
     m = sum(1 for e, lv in levels.items() if lv == (5 if e == intended else 0))
     return m / (12 - m)

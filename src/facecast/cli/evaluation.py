@@ -338,6 +338,7 @@ def print_retrack(con: Console, report, title: str | None = None) -> None:
         f"  {d['frames']} frames at {d['fps']:g} fps, face detected in {d['detected']:.1%}; "
         f"mean r over {len(d['channels'])} moving channels {mean_r}"
         + ("" if d["gaze_r"] is None else f", gaze (eyeLook) r {d['gaze_r']:.3f}")
+        + ("" if d["gaze_r_open"] is None else f" ({d['gaze_r_open']:.3f} with the eyes open)")
     )
     if d["channels"]:
         worst = sorted(d["channels"].items(), key=lambda kv: kv[1]["r"])

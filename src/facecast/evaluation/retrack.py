@@ -59,6 +59,9 @@ __all__ = [
 
 #: The paper's rating scale (0 = not at all … 5 = very much).
 LEVELS = 6
+#: A reference eyeBlink at or above this closes the eye for the open-eyed gaze figure (the frames
+#: within two video frames of it are left out too).
+BLINK_CLOSED = 0.1
 _ARKIT = "arkit52"
 
 
@@ -91,6 +94,7 @@ class RetrackReport:
     video: str | None = None
     reference: str | None = None
     model: dict | None = None
+    gaze_r_open: float | None = None
 
     @property
     def emotions(self) -> dict[str, str | None]:
@@ -121,6 +125,7 @@ class RetrackReport:
             "reference_duration": self.reference_duration,
             "mean_r": self.mean_r,
             "gaze_r": self.gaze_r,
+            "gaze_r_open": self.gaze_r_open,
             "channels": self.channels,
             "emotions": self.emotions,
             "recognised": self.recognised,
@@ -286,8 +291,23 @@ def compare(
                     best = (r, mae, lag)
             channels[names[k]] = {"r": round(best[0], 4), "mae": round(best[1], 4),
                                   "lag": best[2]}  # fmt: skip
+        # the gaze again on the frames where the reference's eyes are open: a blink hides the
+        # iris, and the tracker reads the closing lids as a look down (eval calibrate)
+        blink = base[:, [names.index("eyeBlinkLeft"), names.index("eyeBlinkRight")]].max(axis=1)
+        shut = blink >= BLINK_CLOSED
+        closed = shut.copy()
+        for step in (1, 2):  # and two frames either side
+            closed[step:] |= shut[:-step]
+            closed[:-step] |= shut[step:]
+        open_ = seen & ~closed
+        for name in (c for c in GAZE_CHANNELS if c in channels):
+            k = names.index(name)
+            if open_.sum() >= 3:
+                r = max(_pearson(obs[open_, k], shifted[lag][open_, k]) for lag in lags)
+                channels[name]["r_open"] = round(r, 4)
     mean_r = float(np.mean([c["r"] for c in channels.values()])) if channels else None
     gaze = [c["r"] for name, c in channels.items() if name in GAZE_CHANNELS]
+    gaze_open = [c["r_open"] for c in channels.values() if "r_open" in c]
     segments, jac, jac_by = _judge(obs, base, seen, t_video, labels or [], notes)
     return RetrackReport(
         frames=n,
@@ -298,6 +318,7 @@ def compare(
         reference_duration=round(duration, 4),
         mean_r=None if mean_r is None else round(mean_r, 4),
         gaze_r=round(float(np.mean(gaze)), 4) if gaze else None,
+        gaze_r_open=round(float(np.mean(gaze_open)), 4) if gaze_open else None,
         channels=channels,
         segments=segments,
         jaccard=jac,
