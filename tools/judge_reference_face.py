@@ -18,7 +18,6 @@ it). Needs the bpy wheel (``make blender-env``) and MediaPipe.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import subprocess
 import sys
@@ -33,6 +32,7 @@ BLENDER = ROOT / ".venv-blender" / "bin" / "python"
 #: iris, 770 + 800 vertices each).
 SKIN_END = 11248
 EYES = ((21451, 22221, 23021), (23021, 23791, 24591))
+FPS = 10.0  # the calibration take's rate, as eval calibrate's
 
 
 def read_obj(path: Path, faces: bool = False):
@@ -58,15 +58,16 @@ def ict_files(channel: str, folder: Path) -> list[Path]:
     return halves if all(p.is_file() for p in halves) else []
 
 
-def prepare(ict: Path, channels, out: Path) -> tuple[list[str], list[str]]:
-    """Write the neutral mesh, the kept faces, each channel's offsets and the take's weights."""
+def prepare(ict: Path, channels, out: Path):
+    """Write the neutral mesh, the kept faces, each channel's offsets and the take's weights;
+    returns the channels ICT has, those it has not, and the calibration take."""
     from facecast.demo.performance import calibration
 
     folder = ict / "FaceXModel"
     neutral, polys = read_obj(folder / "generic_neutral_mesh.obj", faces=True)
     kept = [c for c in channels if ict_files(c, folder)]
     missing = [c for c in channels if c not in kept]
-    batch, _ = calibration(10.0, channels=tuple(kept))
+    batch, _ = calibration(FPS, channels=tuple(kept))
     keep = [
         p for p in polys
         if max(p) < SKIN_END or any(lo <= min(p) and max(p) < hi for lo, _, hi in EYES)
@@ -86,8 +87,7 @@ def prepare(ict: Path, channels, out: Path) -> tuple[list[str], list[str]]:
         weights=weights[:, [idx[c] for c in kept]].astype(np.float32),
         names=np.array(kept),
     )
-    (out / "take.json").write_text(json.dumps({"fps": 10.0, "frames": len(batch)}))
-    return kept, missing
+    return kept, missing, batch
 
 
 def magnitudes(ict: Path, channels) -> dict[str, tuple[float, float]]:
@@ -179,27 +179,13 @@ def render(out: Path, size: tuple[int, int]) -> None:  # runs under the bpy whee
     bpy.ops.render.render(animation=True)
 
 
-def track(out: Path):
+def track(out: Path, reference):
+    """Encode the rendered frames and read them against the calibration take."""
     from facecast.evaluation.retrack import visibility
-    from facecast.frames import FrameBatch
     from facecast.sources.mediapipe import read_video
-    from facecast.video import ffmpeg_exe
+    from facecast.video import encode_frames
 
-    video = out / "ict.mp4"
-    subprocess.run(
-        [ffmpeg_exe(), "-y", "-loglevel", "error", "-framerate", "10", "-i",
-         str(out / "frames" / "frame_%04d.png"), "-c:v", "libx264", "-pix_fmt", "yuv420p",
-         "-crf", "16", str(video)], check=True,
-    )  # fmt: skip
-    d = np.load(out / "face.npz")
-    names = [str(n) for n in d["names"]]
-    weights = np.zeros((len(d["weights"]), 52))
-    from facecast.channels import get_schema
-
-    idx = get_schema("arkit52").index
-    for k, n in enumerate(names):
-        weights[:, idx[n]] = d["weights"][:, k]
-    reference = FrameBatch(time=np.arange(len(weights)) / 10.0, weights=weights, schema="arkit52")
+    video = encode_frames(sorted((out / "frames").glob("frame_*.png")), FPS, out / "ict.mp4")
     return visibility(read_video(str(video)), reference)
 
 
@@ -225,16 +211,16 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         out = args.keep or Path(tmp)
         (out / "frames").mkdir(parents=True, exist_ok=True)
-        kept, missing = prepare(args.ict, channels, out)
+        kept, missing, batch = prepare(args.ict, channels, out)
         subprocess.run([str(BLENDER), __file__, "--render", str(out), "320", "240"], check=True,
                        capture_output=True)  # fmt: skip
-        ict = track(out)
+        ict = track(out, batch)
         ours = None
         if args.compare:
             from facecast.app import calibrate
 
             os.environ.setdefault("FACECAST_BLENDER_PYTHON", str(BLENDER))
-            ours = calibrate(out / "cc0", channels=tuple(kept))
+            ours = calibrate(out / "cc0", channels=tuple(kept), fps=FPS)
     head = "| channel | ICT FaceKit: r | response | verdict | also rose |"
     lines = [head + (" facecast (CC0): r | response | verdict |" if ours else ""),
              "|---|---|---|---|---|" + ("---|---|---|" if ours else "")]  # fmt: skip
