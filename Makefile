@@ -82,7 +82,8 @@ $(BLENDER_STAMP) $(BLENDER5_STAMP) $(BLENDER42_STAMP): pyproject.toml
 	echo "$(CURDIR)/blender" > "$$($(@D)/bin/python -c 'import sysconfig; print(sysconfig.get_path("purelib"))')/facecast-blender.pth"
 	touch $@
 
-# The Khronos glTF validator (npm), for the .glb export tests.
+# The Khronos glTF validator (npm), for the .glb export tests; face-api.js and TensorFlow.js's
+# WebAssembly backend for tools/rate_expressions.py (and its test).
 node-tools: $(NODE_STAMP)
 
 $(NODE_STAMP): tools/node/package.json
