@@ -155,7 +155,14 @@ def main() -> None:
             raise SystemExit(f"{need}: not installed (make node-tools)")
     if not (shutil.which("chromium") or shutil.which("chromium-browser")):
         raise SystemExit("chromium: not installed (make debian-packages)")
-    segments = rate(args.video, args.take, args.every)
+    if args.every < 1:
+        raise SystemExit(f"--every must be 1 or more (not {args.every})")
+    from facecast.errors import FacecastError
+
+    try:
+        segments = rate(args.video, args.take, args.every)
+    except FacecastError as e:  # an unreadable take: one line, no traceback
+        raise SystemExit(f"error: {e}") from None
     if args.json:
         json.dump(segments, sys.stdout, indent=1)
         print()

@@ -111,3 +111,29 @@ def test_the_page_is_served_the_classifiers_own_files():
     status, body = r.answer
     manifest = tool.FACE_API / "model" / "face_expression_model-weights_manifest.json"
     assert status == 200 and body == manifest.read_bytes()
+
+
+@pytest.mark.parametrize("bad", ["take", "every"])
+def test_a_bad_take_or_option_is_one_line_and_exit_1(tmp_path, bad):
+    """An unreadable take or ``--every 0``: one line naming it, exit code 1, no traceback."""
+    import subprocess
+
+    video = tmp_path / "v.mp4"
+    video.write_bytes(b"not read before the take and options are checked")
+    take = tmp_path / "t.fctake"
+    if bad == "take":
+        take.write_text("garbage")
+        extra = []
+    else:
+        _take(take, [[0.0, 1.0, "happiness"]])
+        extra = ["--every", "0"]
+    tool = _tool()
+    if not (tool.FACE_API / "dist" / "face-api.js").is_file():
+        pytest.skip("face-api is not installed (make node-tools)")
+    if not (shutil.which("chromium") or shutil.which("chromium-browser")):
+        pytest.skip("Chromium is not installed (make debian-packages)")
+    r = subprocess.run([sys.executable, str(TOOLS / "rate_expressions.py"), str(video), str(take),
+                        *extra], capture_output=True, text=True)  # fmt: skip
+    assert r.returncode == 1 and "Traceback" not in r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and (str(take) in lines[0] if bad == "take" else "--every" in lines[0])
