@@ -59,19 +59,48 @@ window.rate = async (url) => {{
 </script>"""
 
 
-def frames_of(source: Path) -> tuple[list[np.ndarray], float | None]:
-    """RGB frames of a video (and its rate) or of a folder of ``frame_*.png`` (rate unknown)."""
+def chromium() -> str | None:
+    return shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+def missing() -> str | None:
+    """What the tool needs and this machine lacks, as one line (None: nothing)."""
+    for need in (FACE_API / "dist" / "face-api.js", TFJS_WASM / "dist" / "tfjs-backend-wasm.wasm"):
+        if not need.is_file():
+            return f"{need}: not installed (make node-tools)"
+    if chromium() is None:
+        return "chromium: not installed (make debian-packages)"
+    return None
+
+
+def video_rate(source: Path) -> float | None:
+    """A video's frame rate; None for a folder of ``frame_*.png``."""
+    if source.is_dir():
+        return None
+    import imageio_ffmpeg
+
+    gen = imageio_ffmpeg.read_frames(str(source))
+    try:
+        return float(next(gen)["fps"])
+    finally:
+        gen.close()
+
+
+def frames_at(source: Path, wanted: set[int]) -> dict[int, np.ndarray]:
+    """The RGB frames of a video or a folder of ``frame_*.png`` at the indices ``wanted`` (the
+    others are decoded and dropped, or not opened)."""
     from PIL import Image
 
     if source.is_dir():
         files = sorted(source.glob("frame_*.png"))
-        return [np.asarray(Image.open(f).convert("RGB")) for f in files], None
+        return {i: np.asarray(Image.open(files[i]).convert("RGB"))
+                for i in sorted(wanted) if i < len(files)}  # fmt: skip
     import imageio_ffmpeg
 
     gen = imageio_ffmpeg.read_frames(str(source))
-    meta = next(gen)
-    w, h = meta["size"]
-    return [np.frombuffer(f, np.uint8).reshape(h, w, 3) for f in gen], float(meta["fps"])
+    w, h = next(gen)["size"]
+    return {i: np.frombuffer(f, np.uint8).reshape(h, w, 3)
+            for i, f in enumerate(gen) if i in wanted}  # fmt: skip
 
 
 def data_url(rgb: np.ndarray) -> str:
@@ -108,14 +137,19 @@ def rate(source: Path, take: Path, every: int = 3, backend: str = "wasm") -> lis
     labels = take_labels(loaded.meta)
     if not labels:
         raise SystemExit(f"{take}: the take carries no emotion labels")
-    frames, fps = frames_of(source)
+    fps = video_rate(source)
     if fps is None:  # a folder of frames: the take's rate (baked, or its frames' spacing)
         t = loaded.frames.time
         fps = loaded.curves.fps if loaded.curves is not None else 1.0 / float(np.median(np.diff(t)))
-    chromium = shutil.which("chromium") or shutil.which("chromium-browser")
+    picks = []
+    for lab in labels:  # the middle half of each segment
+        quarter = (lab.end - lab.start) / 4
+        first, last = round((lab.start + quarter) * fps), round((lab.end - quarter) * fps)
+        picks.append(range(max(first, 0), last + 1, every))
+    frames = frames_at(source, {i for r in picks for i in r})
     out = []
     with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=chromium,
+        browser = p.chromium.launch(executable_path=chromium(),
                                     args=["--no-sandbox", "--disable-gpu"])  # fmt: skip
         page = browser.new_page()
         page.route(f"{HOST}**", serve)
@@ -123,10 +157,8 @@ def rate(source: Path, take: Path, every: int = 3, backend: str = "wasm") -> lis
                                                              content_type="text/html"))  # fmt: skip
         page.goto("http://page.local/")
         page.evaluate("setup", backend)
-        for lab in labels:
-            quarter = (lab.end - lab.start) / 4
-            first, last = round((lab.start + quarter) * fps), round((lab.end - quarter) * fps)
-            picked = [i for i in range(first, last + 1, every) if 0 <= i < len(frames)]
+        for lab, wanted in zip(labels, picks, strict=True):
+            picked = [i for i in wanted if i in frames]
             read = [page.evaluate("rate", data_url(frames[i])) for i in picked]
             seen = [r for r in read if r]
             seg = {"emotion": lab.emotion, "frames": len(picked), "detected": len(seen)}
@@ -150,11 +182,8 @@ def main() -> None:
     for path in (args.video, args.take):
         if not path.exists():
             raise SystemExit(f"{path}: no such file or folder")
-    for need in (FACE_API / "dist" / "face-api.js", TFJS_WASM / "dist" / "tfjs-backend-wasm.wasm"):
-        if not need.is_file():
-            raise SystemExit(f"{need}: not installed (make node-tools)")
-    if not (shutil.which("chromium") or shutil.which("chromium-browser")):
-        raise SystemExit("chromium: not installed (make debian-packages)")
+    if missing():
+        raise SystemExit(missing())
     if args.every < 1:
         raise SystemExit(f"--every must be 1 or more (not {args.every})")
     from facecast.errors import FacecastError

@@ -4,7 +4,6 @@ smiling; public domain, NASA), a frame with no face, and hostile page requests."
 
 from __future__ import annotations
 
-import shutil
 import sys
 from types import SimpleNamespace
 
@@ -30,12 +29,8 @@ def _tool():
 
 def _needs_browser(tool) -> None:
     pytest.importorskip("playwright", reason="needs Playwright (make installs it)")
-    if not (shutil.which("chromium") or shutil.which("chromium-browser")):
-        pytest.skip("Chromium is not installed (make debian-packages)")
-    for need in (tool.FACE_API / "dist" / "face-api.js",
-                 tool.TFJS_WASM / "dist" / "tfjs-backend-wasm.wasm"):  # fmt: skip
-        if not need.is_file():
-            pytest.skip(f"{need.name} is not installed (make node-tools)")
+    if tool.missing():
+        pytest.skip(tool.missing())
 
 
 def _take(path, labels, seconds=2.0, fps=30.0):
@@ -128,10 +123,8 @@ def test_a_bad_take_or_option_is_one_line_and_exit_1(tmp_path, bad):
         _take(take, [[0.0, 1.0, "happiness"]])
         extra = ["--every", "0"]
     tool = _tool()
-    if not (tool.FACE_API / "dist" / "face-api.js").is_file():
-        pytest.skip("face-api is not installed (make node-tools)")
-    if not (shutil.which("chromium") or shutil.which("chromium-browser")):
-        pytest.skip("Chromium is not installed (make debian-packages)")
+    if tool.missing():  # checked before the take and the options
+        pytest.skip(tool.missing())
     r = subprocess.run([sys.executable, str(TOOLS / "rate_expressions.py"), str(video), str(take),
                         *extra], capture_output=True, text=True)  # fmt: skip
     assert r.returncode == 1 and "Traceback" not in r.stderr

@@ -300,11 +300,11 @@ def compare(
             closed[step:] |= shut[:-step]
             closed[:-step] |= shut[step:]
         open_ = seen & ~closed
-        for name in (c for c in GAZE_CHANNELS if c in channels):
+        gazes = [c for c in GAZE_CHANNELS if c in channels] if open_.sum() >= 3 else []
+        for name in gazes:
             k = names.index(name)
-            if open_.sum() >= 3:
-                r = max(_pearson(obs[open_, k], shifted[lag][open_, k]) for lag in lags)
-                channels[name]["r_open"] = round(r, 4)
+            r = max(_pearson(obs[open_, k], shifted[lag][open_, k]) for lag in lags)
+            channels[name]["r_open"] = round(r, 4)
     mean_r = float(np.mean([c["r"] for c in channels.values()])) if channels else None
     gaze = [c["r"] for name, c in channels.items() if name in GAZE_CHANNELS]
     gaze_open = [c["r_open"] for c in channels.values() if "r_open" in c]
