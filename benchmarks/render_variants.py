@@ -1,0 +1,128 @@
+"""The judge on other renders of the same takes: is 5 of 6 a property of the benchmark's render?
+
+The demo take and the held-out one (as in ``benchmarks/retrack.py``), baked with the default
+mapping, rendered through the face board in several ways and re-tracked by the same judge:
+
+- Workbench at 320×240 (the judge benchmark's render, the baseline of this run);
+- Workbench at 640×480;
+- Cycles at 320×240 with its default 16 samples (the Principled BSDF skin);
+- Workbench at 320×240 on a character whose brow-raise shapes (``browInnerUp``,
+  ``browOuterUp*``) are scaled by ``BROW_GAIN``: a person's brow raise at the middle of the brow
+  (7.6–9.0 mm at maximal frontalis contraction, Cruz & Cruz 2004; mean 8.3) over the CC0 shapes'
+  5.3 mm there (both raise shapes at 1). The scaled character is a packed asset file written for
+  this run only; facecast's character is not changed.
+
+Each row: mean r over the moving channels, the emotions recognised of 6 and which were missed,
+the virtual respondent's J, the render's frames/s. About an hour here (Cycles renders 0.3–0.4
+frames/s on two cores).
+
+Usage: ``python benchmarks/render_variants.py [--write-readme]``.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from common import BLENDER, readme_args, require_blender, write_readme_block
+
+#: A person's mean brow raise at mid-brow (8.3 mm) over the CC0 shapes' (5.3 mm).
+BROW_GAIN = 1.57
+BROW_RAISE = ("browInnerUp", "browOuterUpLeft", "browOuterUpRight")
+
+#: (label, engine, size, scaled brows)
+VARIANTS = (
+    ("Workbench 320×240 (the judge benchmark's)", "workbench", "320x240", False),
+    ("Workbench 640×480", "workbench", "640x480", False),
+    ("Cycles 320×240, 16 samples", "cycles", "320x240", False),
+    (f"Workbench 320×240, brow-raise shapes ×{BROW_GAIN}", "workbench", "320x240", True),
+)
+
+
+def scaled_brows(out: Path) -> Path:
+    """The character's assets packed with the brow-raise shapes scaled by ``BROW_GAIN``."""
+    from facecast.character.assets import load_assets, pack_assets
+
+    packed = pack_assets(out.with_name("plain.npz"))
+    with np.load(packed, allow_pickle=False) as z:
+        data = {k: z[k] for k in z.files}
+    names = [str(s) for s in data["shape_names"]]
+    for name in BROW_RAISE:
+        s = names.index(name)
+        data["deltas"][data["indptr"][s] : data["indptr"][s + 1]] *= BROW_GAIN
+    np.savez_compressed(out, **data)
+    a, b = load_assets(packed), load_assets(out)  # the scaled file loads and differs as meant
+    i, d = a.shape("browInnerUp")
+    j, e = b.shape("browInnerUp")
+    assert np.array_equal(i, j) and np.allclose(e, BROW_GAIN * d, atol=1e-6)
+    return out
+
+
+def render(take: Path, video: Path, engine: str, size: str, assets: Path | None) -> float:
+    env = {**os.environ, "FACECAST_BLENDER_PYTHON": str(BLENDER)}
+    if assets is not None:
+        env["FACECAST_ASSETS"] = str(assets)
+    cmd = [sys.executable, "-m", "facecast", "render", str(take), "-o", str(video),
+           "--engine", engine, "--size", size, "-q"]  # fmt: skip
+    t = time.perf_counter()
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=env)
+    if proc.returncode != 0:
+        raise SystemExit(f"render failed: {proc.stderr[-1000:]}")
+    return time.perf_counter() - t
+
+
+def main() -> None:
+    args = readme_args(__doc__)
+    from facecast.demo.performance import held_out, six_emotions
+    from facecast.pipeline import bake_take, retrack
+    from facecast.retarget import DEFAULT_MAPPING
+    from facecast.takes import Take
+
+    require_blender()
+    rows = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        brows = scaled_brows(tmp / "brows.npz")
+        for name, make in (("demo", six_emotions), ("held-out", held_out)):
+            batch, segments = make()
+            raw = tmp / f"{name}.fctake"
+            labels = [[s.start, s.end, s.emotion] for s in segments]
+            Take.from_frames(batch, meta={"labels": labels}).save(raw)
+            take = tmp / f"{name}_baked.fctake"
+            bake_take(raw, 30.0, DEFAULT_MAPPING, output=take)
+            for k, (label, engine, size, scaled) in enumerate(VARIANTS):
+                video = tmp / f"{name}_{k}.mp4"
+                secs = render(take, video, engine, size, brows if scaled else None)
+                r = retrack(video, take)
+                frames = r.frames
+                rows[name, k] = (r, frames / secs)
+                print(f"{name} / {label}: {frames / secs:.2f} frames/s, mean r {r.mean_r:.3f}, "
+                      f"recognised {r.recognised}/6 {r.emotions}, J {r.jaccard:.3f}",
+                      flush=True)  # fmt: skip
+    lines = [
+        f"| render (`{DEFAULT_MAPPING}`, through the board) | demo: mean r | recognised | missed "
+        "| J | held-out: mean r | recognised | missed | J | render frames/s |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for k, (label, *_) in enumerate(VARIANTS):
+        cells = []
+        for name in ("demo", "held-out"):
+            r, _ = rows[name, k]
+            missed = ", ".join(f"{a}→{b}" for a, b in r.emotions.items() if a != b) or "none"
+            cells.append(f"{r.mean_r:.3f} | {r.recognised} | {missed} | {r.jaccard:.3f}")
+        fps = (rows["demo", k][1] + rows["held-out", k][1]) / 2
+        lines.append(f"| {label} | {' | '.join(cells)} | {fps:.2f} |")
+    print("\n".join(lines))
+    if args.write_readme:
+        write_readme_block("variants", lines)
+
+
+if __name__ == "__main__":
+    main()
