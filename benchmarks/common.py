@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import os
 import re
+import subprocess
+import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -47,3 +50,21 @@ def write_readme_block(name: str, lines: list[str]) -> None:
     if n != 1:
         raise SystemExit(f"README.md has no <!-- bench:{name} --> block")
     readme.write_text(new)
+
+
+def render_take(
+    take, video, size: str, *, engine: str = "workbench", direct: bool = False, assets=None
+) -> float:
+    """``facecast render`` of ``take`` to ``video`` through the bpy 4.5 wheel (``assets``: a
+    character data file for this render only); returns the seconds it took, start-up and
+    encoding included."""
+    env = {**os.environ, "FACECAST_BLENDER_PYTHON": str(BLENDER)}
+    if assets is not None:
+        env["FACECAST_ASSETS"] = str(assets)
+    cmd = [sys.executable, "-m", "facecast", "render", str(take), "-o", str(video),
+           "--size", size, "--engine", engine, "-q"] + (["--direct"] if direct else [])  # fmt: skip
+    t = time.perf_counter()
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=env)
+    if proc.returncode != 0:
+        raise SystemExit(f"render failed: {proc.stderr[-1000:]}")
+    return time.perf_counter() - t

@@ -21,17 +21,14 @@ Usage: ``python benchmarks/render_variants.py [--write-readme]``.
 
 from __future__ import annotations
 
-import os
-import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from common import BLENDER, readme_args, require_blender, write_readme_block
+from common import readme_args, render_take, require_blender, write_readme_block
 
 #: A person's mean brow raise at mid-brow (8.3 mm) over the CC0 shapes' (5.3 mm).
 BROW_GAIN = 1.57
@@ -65,19 +62,6 @@ def scaled_brows(out: Path) -> Path:
     return out
 
 
-def render(take: Path, video: Path, engine: str, size: str, assets: Path | None) -> float:
-    env = {**os.environ, "FACECAST_BLENDER_PYTHON": str(BLENDER)}
-    if assets is not None:
-        env["FACECAST_ASSETS"] = str(assets)
-    cmd = [sys.executable, "-m", "facecast", "render", str(take), "-o", str(video),
-           "--engine", engine, "--size", size, "-q"]  # fmt: skip
-    t = time.perf_counter()
-    proc = subprocess.run(cmd, capture_output=True, text=True, env=env)
-    if proc.returncode != 0:
-        raise SystemExit(f"render failed: {proc.stderr[-1000:]}")
-    return time.perf_counter() - t
-
-
 def main() -> None:
     args = readme_args(__doc__)
     from facecast.demo.performance import held_out, six_emotions
@@ -99,11 +83,11 @@ def main() -> None:
             bake_take(raw, 30.0, DEFAULT_MAPPING, output=take)
             for k, (label, engine, size, scaled) in enumerate(VARIANTS):
                 video = tmp / f"{name}_{k}.mp4"
-                secs = render(take, video, engine, size, brows if scaled else None)
+                secs = render_take(take, video, size, engine=engine,
+                                   assets=brows if scaled else None)  # fmt: skip
                 r = retrack(video, take)
-                frames = r.frames
-                rows[name, k] = (r, frames / secs)
-                print(f"{name} / {label}: {frames / secs:.2f} frames/s, mean r {r.mean_r:.3f}, "
+                rows[name, k] = (r, r.frames / secs)
+                print(f"{name} / {label}: {r.frames / secs:.2f} frames/s, mean r {r.mean_r:.3f}, "
                       f"recognised {r.recognised}/6 {r.emotions}, J {r.jaccard:.3f}",
                       flush=True)  # fmt: skip
     lines = [

@@ -24,26 +24,13 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from common import BLENDER, readme_args, require_blender, write_readme_block
-
-
-def render(take: Path, video: Path, size: str, direct: bool = False) -> float:
-    cmd = [sys.executable, "-m", "facecast", "render", str(take), "-o", str(video), "--size", size]
-    env = {**os.environ, "FACECAST_BLENDER_PYTHON": str(BLENDER)}
-    t = time.perf_counter()
-    proc = subprocess.run(
-        cmd + (["--direct"] if direct else []), capture_output=True, text=True, env=env
-    )
-    if proc.returncode != 0:
-        raise SystemExit(f"render failed: {proc.stderr[-1000:]}")
-    return time.perf_counter() - t
+from common import readme_args, render_take, require_blender, write_readme_block
 
 
 def speed(video: Path) -> dict:
@@ -101,7 +88,7 @@ def judge_take(tmp: Path, name: str, batch, segments) -> tuple[dict, dict]:
         videos[mapping] = (take, tmp / f"{name}_{mapping}.mp4")
     videos["direct"] = (videos["paper"][0], tmp / f"{name}_direct.mp4")
     for kind, (take, video) in videos.items():
-        secs = render(take, video, "320x240", direct=kind == "direct")
+        secs = render_take(take, video, "320x240", direct=kind == "direct")
         print(f"{name}: rendered {kind} at 320x240 in {secs:.0f} s", flush=True)
     reports = {}
     for kind, (take, video) in videos.items():
@@ -126,7 +113,7 @@ def main() -> None:
             if name == "demo":
                 small = videos["paper"][1]
                 big = tmp / "paper640.mp4"
-                secs = render(videos["paper"][0], big, "640x480")
+                secs = render_take(videos["paper"][0], big, "640x480")
                 render_fps = 409 / secs
                 print(f"rendered paper at 640x480 in {secs:.0f} s", flush=True)
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})  # one core from here on
