@@ -33,17 +33,30 @@ def _mesh(name: str, vertices, loops, loop_start, loop_total) -> bpy.types.Mesh:
 
 
 COLOUR = "facecast_colour"
+#: The colours EEVEE's and Cycles' material reads, where they differ from Workbench's
+#: (``CharacterScene.lit_colours``).
+LIT_COLOUR = "facecast_lit_colour"
+#: Custom properties of the body: where the mouth light goes (head space) and the bone it
+#: follows (``CharacterScene.mouth_light``; :func:`facecast_blender.render.frame_face`).
+MOUTH_LIGHT_KEY = "facecast_mouth_light"
+HEAD_BONE_KEY = "facecast_head_bone"
 
 
-def paint(ob, colours, name: str, surface: dict | None = None) -> None:
+def paint(ob, colours, name: str, surface: dict | None = None, lit_colours=None) -> None:
     """Give ``ob`` its per-vertex colours (linear RGBA) as the active colour attribute, which
     Workbench shows (colour type *Attribute*), and a material that renders them in EEVEE and
     Cycles (Color Attribute → Principled BSDF base colour) with the ``surface`` settings
-    (Principled inputs by name, MPFB2's: ``CharacterScene.materials``)."""
+    (Principled inputs by name, MPFB2's: ``CharacterScene.materials``); the material reads
+    ``lit_colours`` instead where they are given (a second attribute)."""
     me = ob.data
     attr = me.color_attributes.new(COLOUR, "FLOAT_COLOR", "POINT")
     attr.data.foreach_set("color", np.asarray(colours, np.float32).ravel())
-    me.color_attributes.active_color = attr
+    read = COLOUR
+    if lit_colours is not None:
+        lit = me.color_attributes.new(LIT_COLOUR, "FLOAT_COLOR", "POINT")
+        lit.data.foreach_set("color", np.asarray(lit_colours, np.float32).ravel())
+        read = LIT_COLOUR
+    me.color_attributes.active_color = me.color_attributes[COLOUR]
     if hasattr(me.color_attributes, "render_color_index"):
         me.color_attributes.render_color_index = me.color_attributes.active_color_index
     mat = bpy.data.materials.new(name)
@@ -51,7 +64,7 @@ def paint(ob, colours, name: str, surface: dict | None = None) -> None:
     nodes = mat.node_tree.nodes
     bsdf = next(n for n in nodes if n.type == "BSDF_PRINCIPLED")
     col = nodes.new("ShaderNodeVertexColor")
-    col.layer_name = COLOUR
+    col.layer_name = read
     mat.node_tree.links.new(col.outputs["Color"], bsdf.inputs["Base Color"])
     for socket, value in (surface or {}).items():
         if socket in bsdf.inputs:  # 4.0's Principled BSDF names (Coat Weight …); older lack some
@@ -157,7 +170,8 @@ def build_character(scene_desc, name: str = "facecast", collection=None):
     collection.objects.link(body)
     if getattr(scene_desc, "colours", None) is not None:
         paint(body, scene_desc.colours, f"{name}_skin",
-              getattr(scene_desc, "materials", {}).get("skin"))  # fmt: skip
+              getattr(scene_desc, "materials", {}).get("skin"),
+              getattr(scene_desc, "lit_colours", None))  # fmt: skip
     body.shape_key_add(name="Basis", from_mix=False)
     for s, shape in enumerate(scene_desc.shapes):
         kb = body.shape_key_add(name=shape, from_mix=False)
@@ -182,6 +196,9 @@ def build_character(scene_desc, name: str = "facecast", collection=None):
             g_root.add(idx, float(1.0 - value), "REPLACE")
         mod = body.modifiers.new("Armature", "ARMATURE")
         mod.object = arm
+        if getattr(scene_desc, "mouth_light", None) is not None:
+            body[MOUTH_LIGHT_KEY] = [float(c) for c in scene_desc.mouth_light]
+            body[HEAD_BONE_KEY] = neck
     body.parent = arm
     for side, (v, loops, start, total) in scene_desc.eyes.items():
         eme = _mesh(f"{name}_eye_{side}", v, loops, start, total)

@@ -55,6 +55,11 @@ LIGHTS = (  # with the grey world's light, the skin renders at its painted tone 
     ("facecast_fill", 3.0, (0.7, -0.6, 0.05), 0.8),
     ("facecast_rim", 5.0, (0.35, 0.55, 0.35), 0.3),
 )
+#: The mouth light: a small point light (W, radius in m) inside the mouth, following the head,
+#: for the light a real open mouth lets in and bounces (EEVEE, Cycles; without it an open mouth
+#: rendered nearly black). The face's outer surfaces turn away from it, so it lights only the
+#: inside of the mouth, the teeth and the inner lips.
+MOUTH_LIGHT = ("facecast_mouth", 0.012, 0.005)
 
 
 def _face_box(body) -> tuple[float, float, float]:
@@ -82,16 +87,42 @@ def _box_centre(ob):
 
 
 def _light(scene, name: str, energy: float, where, size: float, aim):
-    ob = next((o for o in bpy.data.objects if o.get(character.TAG) == f"{LIGHT_TAG}:{name}"), None)
-    if ob is None:
-        data = bpy.data.lights.new(name, "AREA")
-        ob = bpy.data.objects.new(name, data)
-        ob[character.TAG] = f"{LIGHT_TAG}:{name}"
-        scene.collection.objects.link(ob)
+    ob = _new_light(scene, name, "AREA")
     ob.data.energy, ob.data.size = energy, size
     ob.location = where
     ob.rotation_euler = (aim - ob.location).to_track_quat("-Z", "Y").to_euler()
     return ob
+
+
+def _new_light(scene, name: str, kind: str):
+    """The tagged light ``name``, made (of ``kind``) if the scene has none yet."""
+    ob = next((o for o in bpy.data.objects if o.get(character.TAG) == f"{LIGHT_TAG}:{name}"), None)
+    if ob is None:
+        data = bpy.data.lights.new(name, kind)
+        ob = bpy.data.objects.new(name, data)
+        ob[character.TAG] = f"{LIGHT_TAG}:{name}"
+        scene.collection.objects.link(ob)
+    return ob
+
+
+def _mouth_light(scene, body) -> None:
+    """The point light inside the mouth (:data:`MOUTH_LIGHT`), parented to the head bone so it
+    stays in the mouth when the head turns; nothing for a body without its position."""
+    from mathutils import Matrix
+
+    where = body.get(character.MOUTH_LIGHT_KEY) if body is not None else None
+    arm, bone = body.parent if body is not None else None, body.get(character.HEAD_BONE_KEY, "")
+    if where is None or arm is None or bone not in arm.data.bones:
+        return
+    name, energy, radius = MOUTH_LIGHT
+    ob = _new_light(scene, name, "POINT")
+    ob.data.energy, ob.data.shadow_soft_size = energy, radius
+    ob.parent, ob.parent_type, ob.parent_bone = arm, "BONE", bone
+    # at its place in the rest pose, whatever pose the scene is in (parenting is to the tail)
+    rest = arm.matrix_world @ arm.data.bones[bone].matrix_local
+    ob.matrix_parent_inverse = (rest @ Matrix.Translation((0.0, arm.data.bones[bone].length,
+                                                           0.0))).inverted()  # fmt: skip
+    ob.matrix_basis = body.matrix_world @ Matrix.Translation(tuple(where))
 
 
 def frame_face(scene, body=None) -> None:
@@ -116,6 +147,7 @@ def frame_face(scene, body=None) -> None:
     scene.camera = cam
     for name, energy, offset, size in LIGHTS:
         _light(scene, name, energy, centre + Vector(offset), size, centre)
+    _mouth_light(scene, body)
     if scene.world is None:
         scene.world = bpy.data.worlds.new("facecast")
     scene.world.color = (0.18, 0.18, 0.18)

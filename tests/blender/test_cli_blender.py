@@ -198,7 +198,8 @@ def test_bad_arguments_are_one_line_before_blender_starts(short_take, tmp_path, 
 
 def test_the_scene_has_painted_skin_brows_and_eyes(blender, short_take, tmp_path):
     """The .blend carries the core's colours (skin, brows, lips; iris and pupil) as colour
-    attributes that Workbench shows, and materials that render them in EEVEE and Cycles."""
+    attributes that Workbench shows, and materials that render them in EEVEE and Cycles (the
+    body's from its lit colours, the inside of the mouth lighter)."""
     from facecast.character import FaceModel
     from facecast.character.scene import character_scene
     from facecast.rig.model import load_rig
@@ -217,17 +218,25 @@ def test_the_scene_has_painted_skin_brows_and_eyes(blender, short_take, tmp_path
         "    bsdf = next(n for n in m.node_tree.nodes if n.type == 'BSDF_PRINCIPLED')\n"
         "    surface = {s.name: s.default_value for s in bsdf.inputs"
         " if s.name in ('Roughness', 'Coat Weight', 'Coat Roughness', 'IOR')}\n"
-        "    out[tag] = {'name': a.name, 'colours': c, 'linked': link, 'surface': surface}\n"
+        "    read = next(n for n in m.node_tree.nodes if n.type == 'VERTEX_COLOR').layer_name\n"
+        "    rc = [0.0] * (4 * n)\n"
+        "    o.data.color_attributes[read].data.foreach_get('color', rc)\n"
+        "    out[tag] = {'name': a.name, 'colours': c, 'linked': link, 'surface': surface,"
+        " 'read': read, 'read_colours': rc}\n"
         "out['color_type'] = bpy.context.scene.display.shading.color_type\n"
         "print(json.dumps(out))"
     )
     info = run_code(blender.python, code, out)
     assert info["color_type"] == "VERTEX"
     want = character_scene(FaceModel.load(), load_rig("mhx-panel"))
+    lit = {"body": want.lit_colours}
     for tag, colours in [("body", want.colours), ("eye_L", want.eye_colours["L"]),
                          ("eye_R", want.eye_colours["R"])]:  # fmt: skip
         got = info[tag]
         assert got["name"] == "facecast_colour" and got["linked"], tag
+        assert got["read"] == ("facecast_lit_colour" if tag in lit else "facecast_colour"), tag
+        np.testing.assert_allclose(np.reshape(got["read_colours"], (-1, 4)),
+                                   lit.get(tag, colours), atol=1e-6)  # fmt: skip
         # MPFB2's surface settings (the CC0 enhanced skin and procedural eye), read here
         from facecast.character.look import mpfb_materials
 
@@ -288,7 +297,8 @@ def test_render_writes_a_png_sequence_with_progress(blender, tiny_take, tmp_path
 
 def test_portrait_camera_and_three_lights(blender, short_take, tmp_path):
     """The camera frames the head (crown near the top edge, the eyes a little above the middle)
-    and the scene has key, fill and rim lights and a neutral grey background."""
+    and the scene has key, fill and rim lights, the mouth light, and a neutral grey
+    background."""
     out = _blend(blender, short_take, tmp_path / "frame.blend")
     code = (
         "import bpy, json, sys\n"
@@ -310,9 +320,87 @@ def test_portrait_camera_and_three_lights(blender, short_take, tmp_path):
     assert 0.9 <= info["top"] <= 1.0  # the crown just inside the top edge
     for x, y in info["eyes"]:
         assert 0.3 < x < 0.7 and 0.5 < y < 0.7
-    assert info["lights"] == ["facecast_fill", "facecast_key", "facecast_rim"]
-    assert info["kinds"] == ["AREA"]
+    assert info["lights"] == ["facecast_fill", "facecast_key", "facecast_mouth", "facecast_rim"]
+    assert info["kinds"] == ["AREA", "POINT"]
     assert max(info["world"]) - min(info["world"]) < 1e-6 and 0.1 < info["world"][0] < 0.3
+
+
+def test_the_mouth_light_lights_the_open_mouth_only_and_turns_with_the_head(
+    blender, short_take, tmp_path
+):
+    """Cycles at the take's widest jaw opening, with the mouth light and without it: the pixels
+    it changes (over 5 × 5 pixel means: path-tracing noise moves single pixels everywhere) all
+    lie inside the outline of the lips and the inside of the mouth on the image, enough of them
+    to show, and the opening gets lighter (before it, an open mouth rendered nearly black); with
+    the head bone turned 30° the light stays at the same place among the teeth."""
+    import numpy as np
+    from PIL import Image
+    from scipy.ndimage import uniform_filter
+
+    from facecast.character import FaceModel
+    from facecast.character.look import mpfb_regions
+
+    a = FaceModel.load().assets
+    regions = mpfb_regions()
+    inside = np.concatenate([regions["lips"], regions["inside_mouth"]])
+    mouth = np.flatnonzero(np.isin(a.body, inside))
+    teeth = len(a.body) + len(a.parts["lashes"]) + np.arange(len(a.parts["teeth"]))
+    out = _blend(blender, short_take, tmp_path / "mouth.blend")
+    code = (
+        "import bpy, json, sys\n"
+        "import numpy as np\n"
+        "from bpy_extras.object_utils import world_to_camera_view as w2c\n"
+        "from mathutils import Euler\n"
+        "bpy.ops.wm.open_mainfile(filepath=sys.argv[1]); sc = bpy.context.scene\n"
+        "mouth, teeth = json.loads(sys.argv[2]), json.loads(sys.argv[3])\n"
+        "ob = {o.get('facecast'): o for o in bpy.data.objects}\n"
+        "body, light = ob['body'], ob['light:facecast_mouth']\n"
+        "kb = body.data.shape_keys.key_blocks['jawOpen']\n"
+        "best = max(range(sc.frame_start, sc.frame_end + 1),"
+        " key=lambda f: (sc.frame_set(f), kb.value)[1])\n"
+        "sc.frame_set(best)\n"
+        "def world():\n"
+        "    dg = bpy.context.evaluated_depsgraph_get(); ev = body.evaluated_get(dg)\n"
+        "    return [ev.matrix_world @ v.co for v in ev.data.vertices]\n"
+        "co = world()\n"
+        "uv = np.array([list(w2c(sc, sc.camera, co[i])[:2]) for i in mouth])\n"
+        "rel = lambda co: list(light.matrix_world.translation - sum((co[i] for i in teeth),"
+        " co[0] * 0) / len(teeth))\n"
+        "before = rel(co)\n"
+        "sc.render.engine = 'CYCLES'; sc.cycles.samples = 16; sc.cycles.device = 'CPU'\n"
+        "sc.render.resolution_x, sc.render.resolution_y = 320, 240\n"
+        "sc.render.resolution_percentage = 100\n"
+        "for name, energy in (('on', light.data.energy), ('off', 0.0)):\n"
+        "    light.data.energy = energy\n"
+        "    sc.render.filepath = sys.argv[4] + name + '.png'\n"
+        "    bpy.ops.render.render(write_still=True)\n"
+        "head = body.parent.pose.bones[body['facecast_head_bone']]\n"
+        "head.rotation_mode = 'XYZ'; head.rotation_euler = Euler((0.0, 0.0, 0.5236))\n"
+        "bpy.context.view_layer.update()\n"
+        "print(json.dumps({'frame': best, 'jaw': kb.value, 'uv': uv.tolist(),"
+        " 'before': before, 'turned': rel(world())}))"
+    )
+    info = run_code(blender.python, code, out, json.dumps(mouth.tolist()),
+                    json.dumps(teeth.tolist()), str(tmp_path / "mouth_"))  # fmt: skip
+    assert info["jaw"] > 0.3
+    on, off = (np.asarray(Image.open(tmp_path / f"mouth_{k}.png").convert("RGB"), float) / 255
+               for k in ("on", "off"))  # fmt: skip
+    h, w = on.shape[:2]
+    uv = np.asarray(info["uv"])
+    m = 4  # pixels: the 5 × 5 mean's reach and the lips' anti-aliased edge
+    x0, x1 = uv[:, 0].min() * w - m, uv[:, 0].max() * w + m
+    y0, y1 = (1 - uv[:, 1].max()) * h - m, (1 - uv[:, 1].min()) * h + m
+    changed = np.abs(uniform_filter(on, (5, 5, 1)) - uniform_filter(off, (5, 5, 1))).max(axis=2)
+    changed = changed > 0.03
+    ys, xs = np.nonzero(changed)
+    assert len(xs) >= 20, "the mouth light shows nowhere"
+    assert ((xs >= x0) & (xs <= x1) & (ys >= y0) & (ys <= y1)).all(), "it lights outside the mouth"
+    hole = off.max(axis=2) < 0.1  # what rendered nearly black without it: the opening
+    assert hole.sum() >= 20
+    assert on[hole].mean() > off[hole].mean() + 0.05
+    # head-turned: the light keeps its place among the teeth (parented to the head bone)
+    np.testing.assert_allclose(np.linalg.norm(info["turned"]), np.linalg.norm(info["before"]),
+                               atol=2e-3)  # fmt: skip
 
 
 def test_gaze_target_mode_aims_both_eyes_at_the_gaze_bone(blender, short_take, tmp_path):

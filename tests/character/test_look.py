@@ -111,6 +111,41 @@ def test_lips_and_the_inside_of_the_mouth_come_from_mpfb2s_region_textures(model
     np.testing.assert_allclose(colours[rows, :3], [MOUTH] * rows.sum(), atol=1e-6)
 
 
+def test_the_lit_engines_paint_the_inside_of_the_mouth_lighter_and_light_it(model):
+    """EEVEE's and Cycles' colours differ from Workbench's only inside the mouth, a red there
+    several times lighter; the mouth light sits on the midline inside the dental arch (between
+    the upper and the lower teeth, behind the front teeth and the lips), so it stays in the
+    mouth at any jaw opening."""
+    from facecast.character.look import MOUTH, MOUTH_LIT, mouth_light_position, mpfb_regions
+    from facecast.character.scene import character_scene
+    from facecast.rig.model import load_rig
+
+    a = model.assets
+    flat, lit = skin_colours(a), skin_colours(a, lit=True)
+    inside = np.isin(a.body, mpfb_regions()["inside_mouth"])
+    differ = np.abs(flat - lit).max(axis=1) > 1e-6
+    assert differ.tolist() == inside.tolist()
+    np.testing.assert_allclose(lit[inside, :3], [MOUTH_LIT] * inside.sum(), atol=1e-6)
+    assert MOUTH_LIT[0] > 3 * MOUTH[0] and MOUTH_LIT[0] > 2 * max(MOUTH_LIT[1:])  # red, lighter
+    p = mouth_light_position(a)
+    teeth = a.vertices[a.parts["teeth"]]
+    upper = teeth[teeth[:, 2] > np.median(teeth[:, 2])]
+    lower = teeth[teeth[:, 2] <= np.median(teeth[:, 2])]
+    assert p[0] == 0.0
+    assert lower[:, 2].min() < p[2] < upper[:, 2].max()
+    assert teeth[:, 1].min() + 0.005 < p[1] < teeth[:, 1].max()  # behind the front teeth
+    lips = a.vertices[mpfb_regions()["lips"]]
+    assert p[1] > lips[:, 1].max()
+    # the scene carries both colour sets and the light's place; old data without teeth: none
+    scene = character_scene(model, load_rig("mhx-panel"))
+    assert scene.lit_colours.shape == scene.colours.shape
+    np.testing.assert_allclose(scene.mouth_light, p)
+
+    from types import SimpleNamespace
+
+    assert mouth_light_position(SimpleNamespace(parts={})) is None
+
+
 def test_the_scene_carries_the_colours(model):
     from facecast.character.scene import character_scene
     from facecast.rig.model import load_rig

@@ -6,10 +6,16 @@ eyebrow asset. So :func:`eyeball` builds a finer sphere at each helper eye's cen
 (its pole on the character's forward axis, −Y) coloured sclera → limbal ring → iris → pupil, and
 :func:`skin_colours` colours the body's vertices: a skin tone, the eyebrows (the vertices the
 brow shapes move, in a band above each eye, darkest along the brow's centre line), the lips
-(MPFB2's lips texture), the inside of the mouth (MPFB2's inside-mouth texture, dark), and the
+(MPFB2's lips texture), the inside of the mouth (MPFB2's inside-mouth texture), and the
 helper upper lashes and teeth that the face units move with the body. Colours are per vertex,
 linear RGBA in [0, 1], so they follow every shape key; Workbench shows them as the colour
 attribute, and EEVEE and Cycles through a material that reads the attribute.
+
+The inside of the mouth has two colours. Workbench has no shadows, so there it is painted dark
+(:data:`MOUTH`) for an open mouth to read as open. EEVEE and Cycles shadow it themselves: with
+that dark paint an open mouth rendered nearly black. There it gets a mucosa's red
+(:data:`MOUTH_LIT`, ``skin_colours(..., lit=True)``), lit by a small light in the mouth
+(:func:`mouth_light_position`) that stands in for the light a real mouth lets in and bounces.
 """
 
 from __future__ import annotations
@@ -25,6 +31,7 @@ __all__ = [
     "SKIN",
     "eye_radius",
     "eyeball",
+    "mouth_light_position",
     "mpfb_materials",
     "mpfb_regions",
     "skin_colours",
@@ -36,7 +43,8 @@ BROW = (0.035, 0.022, 0.015)
 LIPS = (0.50, 0.20, 0.18)
 LASHES = (0.02, 0.015, 0.012)
 TEETH = (0.78, 0.74, 0.64)
-MOUTH = (0.09, 0.02, 0.02)
+MOUTH = (0.09, 0.02, 0.02)  # Workbench: no shadows, so the paint darkens an open mouth
+MOUTH_LIT = (0.30, 0.08, 0.07)  # EEVEE, Cycles: their shadows darken it (module docstring)
 EYE_COLOURS = {
     "sclera": (0.80, 0.78, 0.74),
     "limbus": (0.05, 0.035, 0.025),
@@ -134,8 +142,9 @@ def mpfb_materials() -> dict[str, dict[str, float]]:
     return {k: dict(v) for k, v in _look_data("materials").items()}
 
 
-def skin_colours(assets, body_index: np.ndarray | None = None) -> np.ndarray:
-    """(B, 4) linear RGBA per body vertex: skin, eyebrows and lips.
+def skin_colours(assets, body_index: np.ndarray | None = None, *, lit: bool = False) -> np.ndarray:
+    """(B, 4) linear RGBA per body vertex: skin, eyebrows and lips; the inside of the mouth is
+    :data:`MOUTH`, or :data:`MOUTH_LIT` when ``lit`` (the colours of EEVEE's and Cycles' material).
 
     Eyebrows: the vertices the brow shapes move by at least 35 % of their largest displacement,
     within a band from 0.55 to 1.9 eye radii above each eye centre and 0.2 to 2.4 eye radii out
@@ -172,7 +181,24 @@ def skin_colours(assets, body_index: np.ndarray | None = None) -> np.ndarray:
     t = np.clip(brow * 1.6, 0.0, 1.0)[:, None]
     out[:, :3] = out[:, :3] * (1 - t) + np.asarray(BROW) * t
     out[lips, :3] = 0.5 * out[lips, :3] + 0.5 * np.asarray(LIPS)  # a tint, not paint
-    out[mouth, :3] = MOUTH  # the inside of the mouth: dark, so an open mouth reads as open
+    out[mouth, :3] = MOUTH_LIT if lit else MOUTH
     for part, colour in (("lashes", LASHES), ("teeth", TEETH)):
         out[np.isin(body_index, assets.parts.get(part, [])), :3] = colour
     return out
+
+
+#: The mouth light's place from the centre of the teeth (m): back towards the throat and up
+#: towards the palate, so the front teeth and inner lips it lights are not the brightest.
+MOUTH_LIGHT_OFFSET = (0.0, 0.010, 0.005)
+
+
+def mouth_light_position(assets) -> np.ndarray | None:
+    """Where the mouth light goes: on the midline, :data:`MOUTH_LIGHT_OFFSET` from the centre
+    of the helper teeth (upper and lower), inside the mouth behind the front teeth at any jaw
+    opening; None without teeth."""
+    teeth = np.asarray(assets.parts.get("teeth", []), np.int64)
+    if teeth.size == 0:
+        return None
+    centre = assets.vertices[teeth].astype(np.float64).mean(axis=0) + MOUTH_LIGHT_OFFSET
+    centre[0] = 0.0
+    return centre

@@ -27,7 +27,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from facecast.character.look import eye_radius, eyeball, mpfb_materials, skin_colours
+from facecast.character.look import (
+    eye_radius,
+    eyeball,
+    mouth_light_position,
+    mpfb_materials,
+    skin_colours,
+)
 from facecast.character.model import FaceModel
 from facecast.rig.model import ControlRig
 
@@ -121,7 +127,10 @@ class CharacterScene:
     eyes : {"L"|"R": (vertices (E, 3), loops, loop_start, loop_total)} — eyeballs with an iris
     head_weights : (B,) float32 — skin weight of each body vertex to the neck bone
     colours : (B, 4) float32 — linear RGBA per body vertex (skin, eyebrows, lips;
-        :mod:`facecast.character.look`)
+        :mod:`facecast.character.look`), as Workbench shows them
+    lit_colours : (B, 4) float32 — the same for EEVEE's and Cycles' material (the inside of
+        the mouth lighter: those engines shadow it)
+    mouth_light : (3,) float64 — where the small light inside the mouth goes (None: no teeth)
     eye_colours : {"L"|"R": (E, 4) float32} — sclera, iris and pupil per eye vertex
     materials : {"skin"|"eye": {Principled BSDF input: value}} — MPFB2's surface settings
     bones : tuple of BoneSpec
@@ -143,6 +152,8 @@ class CharacterScene:
     targets: dict[str, ChannelTarget]
     credits: str = ""
     colours: np.ndarray | None = None
+    lit_colours: np.ndarray | None = None
+    mouth_light: np.ndarray | None = None
     eye_colours: dict[str, np.ndarray] = field(default_factory=dict)
     materials: dict[str, dict[str, float]] = field(default_factory=dict)
 
@@ -348,6 +359,8 @@ def character_scene(
         targets=board.targets,
         credits=str(a.info.get("credits", "")),
         colours=skin_colours(a, body),
+        lit_colours=skin_colours(a, body, lit=True),
+        mouth_light=mouth_light_position(a),
         eye_colours=eye_colours,
         materials=mpfb_materials(),
     )
