@@ -112,21 +112,35 @@ def test_lips_and_the_inside_of_the_mouth_come_from_mpfb2s_region_textures(model
 
 
 def test_the_lit_engines_paint_the_inside_of_the_mouth_lighter_and_light_it(model):
-    """EEVEE's and Cycles' colours differ from Workbench's only inside the mouth, a red there
-    several times lighter; the mouth light sits on the midline inside the dental arch (between
-    the upper and the lower teeth, behind the front teeth and the lips), so it stays in the
-    mouth at any jaw opening."""
-    from facecast.character.look import MOUTH, MOUTH_LIT, mouth_light_position, mpfb_regions
+    """EEVEE's and Cycles' colours differ from Workbench's only inside the mouth and on the
+    tongue, a red there several times lighter; the mouth light sits on the midline inside the
+    dental arch (between the upper and the lower teeth, behind the front teeth and the lips,
+    above the tongue), so it stays in the mouth at any jaw opening."""
+    from facecast.character.look import (
+        MOUTH,
+        MOUTH_LIT,
+        TONGUE,
+        TONGUE_LIT,
+        mouth_light_position,
+        mpfb_regions,
+    )
     from facecast.character.scene import character_scene
     from facecast.rig.model import load_rig
 
     a = model.assets
-    flat, lit = skin_colours(a), skin_colours(a, lit=True)
-    inside = np.isin(a.body, mpfb_regions()["inside_mouth"])
+    shown = np.concatenate([a.body, a.parts["lashes"], a.parts["teeth"], a.parts["tongue"]])
+    flat, lit = skin_colours(a, shown), skin_colours(a, shown, lit=True)
+    inside = np.isin(shown, mpfb_regions()["inside_mouth"]) & np.isin(shown, a.body)
+    tongue = np.isin(shown, a.parts["tongue"])
     differ = np.abs(flat - lit).max(axis=1) > 1e-6
-    assert differ.tolist() == inside.tolist()
+    assert differ.tolist() == (inside | tongue).tolist()
     np.testing.assert_allclose(lit[inside, :3], [MOUTH_LIT] * inside.sum(), atol=1e-6)
-    assert MOUTH_LIT[0] > 3 * MOUTH[0] and MOUTH_LIT[0] > 2 * max(MOUTH_LIT[1:])  # red, lighter
+    np.testing.assert_allclose(lit[tongue, :3], [TONGUE_LIT] * tongue.sum(), atol=1e-6)
+    assert MOUTH_LIT[0] > 3 * MOUTH[0]  # lighter where the engine draws the shadow itself
+    np.testing.assert_allclose(TONGUE, 0.7 * np.asarray(TONGUE_LIT), atol=1e-3)
+    assert TONGUE[0] > 2 * MOUTH[0]  # in Workbench too the tongue is lighter than the cavity
+    for red in (MOUTH_LIT, TONGUE_LIT, TONGUE):
+        assert red[0] > 2 * max(red[1:])
     p = mouth_light_position(a)
     teeth = a.vertices[a.parts["teeth"]]
     upper = teeth[teeth[:, 2] > np.median(teeth[:, 2])]
@@ -140,6 +154,8 @@ def test_the_lit_engines_paint_the_inside_of_the_mouth_lighter_and_light_it(mode
     scene = character_scene(model, load_rig("mhx-panel"))
     assert scene.lit_colours.shape == scene.colours.shape
     np.testing.assert_allclose(scene.mouth_light, p)
+    tongue_top = scene.vertices[-len(a.parts["tongue"]) :, 2].max()  # the last part
+    assert p[2] > tongue_top + 0.002  # above the tongue, not in it
 
     from types import SimpleNamespace
 
@@ -163,7 +179,7 @@ def test_the_scene_carries_the_colours(model):
 
 
 def test_lashes_and_teeth_come_with_the_body_and_follow_the_face_units(model):
-    from facecast.character.look import LASHES, TEETH
+    from facecast.character.look import LASHES, TEETH, TONGUE
     from facecast.character.scene import character_scene
     from facecast.rig.model import load_rig
 
@@ -175,11 +191,19 @@ def test_lashes_and_teeth_come_with_the_body_and_follow_the_face_units(model):
     assert (lash[:, 2] >= a.eye_centres[side, 2]).all()
     scene = character_scene(model, load_rig("mhx-panel"))
     n_body = len(a.body)
-    # not the helper tongue, which the jaw pushes forward between the lips
-    assert len(scene.vertices) == n_body + 122 + 136
-    order = np.concatenate([a.body, a.parts["lashes"], a.parts["teeth"]])
-    np.testing.assert_allclose(scene.vertices, a.vertices[order], atol=1e-7)
-    for part, colour in (("lashes", LASHES), ("teeth", TEETH)):
+    assert len(scene.vertices) == n_body + 122 + 136 + 226
+    order = np.concatenate([a.body, a.parts["lashes"], a.parts["teeth"], a.parts["tongue"]])
+    tongue = np.isin(order, a.parts["tongue"])
+    np.testing.assert_allclose(scene.vertices[~tongue], a.vertices[order[~tongue]], atol=1e-7)
+    # the tongue, 1 cm lower and 3 mm back than the CC0 proxy (whose back rises level with the
+    # lower teeth's edge): its top now below that edge, its tip still behind the lower teeth
+    np.testing.assert_allclose(scene.vertices[tongue] - a.vertices[order[tongue]],
+                               [[0.0, 0.003, -0.010]] * tongue.sum(), atol=1e-6)  # fmt: skip
+    idx, d = a.shape("jawOpen")
+    lower = a.vertices[np.intersect1d(a.parts["teeth"], idx)]
+    assert scene.vertices[tongue][:, 2].max() < lower[:, 2].max() - 0.008
+    assert scene.vertices[tongue][:, 1].min() > lower[:, 1].min() + 0.005
+    for part, colour in (("lashes", LASHES), ("teeth", TEETH), ("tongue", TONGUE)):
         rows = np.isin(order, a.parts[part])
         np.testing.assert_allclose(scene.colours[rows, :3], [colour] * rows.sum(), atol=1e-6)
     # jawOpen moves the lower teeth in the scene exactly as the CC0 target does
@@ -192,5 +216,6 @@ def test_lashes_and_teeth_come_with_the_body_and_follow_the_face_units(model):
                                atol=1e-7)  # fmt: skip
     lower = np.isin(order[rows], a.parts["teeth"]).sum()
     assert lower == 68  # the lower teeth (the upper ones stay with the skull)
+    assert np.isin(order[rows], a.parts["tongue"]).sum() == 226  # and the tongue with them
     # and the faces of every part are in the mesh (all corners inside the kept vertices)
     assert scene.loops.max() < len(scene.vertices)

@@ -7,14 +7,15 @@ eyebrow asset. So :func:`eyeball` builds a finer sphere at each helper eye's cen
 :func:`skin_colours` colours the body's vertices: a skin tone, the eyebrows (the vertices the
 brow shapes move, in a band above each eye, darkest along the brow's centre line), the lips
 (MPFB2's lips texture), the inside of the mouth (MPFB2's inside-mouth texture), and the
-helper upper lashes and teeth that the face units move with the body. Colours are per vertex,
-linear RGBA in [0, 1], so they follow every shape key; Workbench shows them as the colour
+helper upper lashes, teeth and tongue that the face units move with the body. Colours are per
+vertex, linear RGBA in [0, 1], so they follow every shape key; Workbench shows them as the colour
 attribute, and EEVEE and Cycles through a material that reads the attribute.
 
 The inside of the mouth has two colours. Workbench has no shadows, so there it is painted dark
 (:data:`MOUTH`) for an open mouth to read as open. EEVEE and Cycles shadow it themselves: with
 that dark paint an open mouth rendered nearly black. There it gets a mucosa's red
-(:data:`MOUTH_LIT`, ``skin_colours(..., lit=True)``), lit by a small light in the mouth
+(:data:`MOUTH_LIT`, ``skin_colours(..., lit=True)``), the tongue too (:data:`TONGUE`,
+:data:`TONGUE_LIT`), lit by a small light in the mouth
 (:func:`mouth_light_position`) that stands in for the light a real mouth lets in and bounces.
 """
 
@@ -45,6 +46,10 @@ LASHES = (0.02, 0.015, 0.012)
 TEETH = (0.78, 0.74, 0.64)
 MOUTH = (0.09, 0.02, 0.02)  # Workbench: no shadows, so the paint darkens an open mouth
 MOUTH_LIT = (0.30, 0.08, 0.07)  # EEVEE, Cycles: their shadows darken it (module docstring)
+TONGUE_LIT = (0.36, 0.11, 0.10)
+#: Workbench: the tongue's red darkened by 30 %, the shadow Workbench does not draw (the tongue
+#: lies near the opening, lit where the inside of the mouth is not)
+TONGUE = tuple(round(0.7 * c, 3) for c in TONGUE_LIT)
 EYE_COLOURS = {
     "sclera": (0.80, 0.78, 0.74),
     "limbus": (0.05, 0.035, 0.025),
@@ -182,14 +187,15 @@ def skin_colours(assets, body_index: np.ndarray | None = None, *, lit: bool = Fa
     out[:, :3] = out[:, :3] * (1 - t) + np.asarray(BROW) * t
     out[lips, :3] = 0.5 * out[lips, :3] + 0.5 * np.asarray(LIPS)  # a tint, not paint
     out[mouth, :3] = MOUTH_LIT if lit else MOUTH
-    for part, colour in (("lashes", LASHES), ("teeth", TEETH)):
+    tongue = TONGUE_LIT if lit else TONGUE
+    for part, colour in (("lashes", LASHES), ("teeth", TEETH), ("tongue", tongue)):
         out[np.isin(body_index, assets.parts.get(part, [])), :3] = colour
     return out
 
 
 #: The mouth light's place from the centre of the teeth (m): back towards the throat and up
 #: towards the palate, so the front teeth and inner lips it lights are not the brightest.
-MOUTH_LIGHT_OFFSET = (0.0, 0.010, 0.005)
+MOUTH_LIGHT_OFFSET = (0.0, 0.010, 0.008)
 
 
 def mouth_light_position(assets) -> np.ndarray | None:

@@ -53,7 +53,11 @@ __all__ = [
 ]
 
 #: The hm08 helper parts that are shown with the body.
-SHOWN_PARTS = ("lashes", "teeth")
+SHOWN_PARTS = ("lashes", "teeth", "tongue")
+#: Where the helper tongue is moved (m, +Y back, +Z up): the CC0 proxy's back rises level with
+#: the lower teeth's edge, so it filled an open mouth; lowered 1 cm and set 3 mm back it lies on
+#: the floor of the mouth behind the lower teeth, and the jaw shapes still move it.
+TONGUE_OFFSET = (0.0, 0.003, -0.010)
 
 #: The gaze-target mode (as in the MHX rig): a ``Gaze`` bone this far (m) in front of the eyes,
 #: a child of the neck; both eyes aim at it (Damped Track) and the take moves it. The paper's
@@ -324,12 +328,13 @@ def character_scene(
     ``extra_shapes`` (of the model's) are added as shape keys without drivers (the ``--direct``
     render keys every ARKit shape itself)."""
     a = model.assets
-    # the body and the helper geometry the face units move with it: the upper lashes and the
-    # teeth. Not the helper tongue: a fitting proxy that the jaw pushes forward between the lips,
-    # where it fills an open mouth (the inside of the mouth is painted dark instead).
+    # the body and the helper geometry the face units move with it: the upper lashes, the teeth
+    # and the tongue (lowered onto the floor of the mouth: TONGUE_OFFSET)
     parts = [a.parts[k] for k in SHOWN_PARTS if k in a.parts]
     body = np.concatenate([a.body, *parts]).astype(np.int64)
     vertices, loops, start, total = _submesh(a.vertices, a.faces, body)
+    tongue = np.isin(body, a.parts.get("tongue", []))
+    vertices[tongue] += np.asarray(TONGUE_OFFSET, vertices.dtype)
     wanted = {d.shape for d in rig.drivers} | (set(extra_shapes) & set(model.shape_names))
     driven = sorted(wanted, key=model.shape_names.index)
     where = np.full(len(a.vertices), -1, np.int64)
