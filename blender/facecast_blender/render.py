@@ -110,8 +110,10 @@ def _mouth_light(scene, body) -> None:
     stays in the mouth when the head turns; nothing for a body without its position."""
     from mathutils import Matrix
 
-    where = body.get(character.MOUTH_LIGHT_KEY) if body is not None else None
-    arm, bone = body.parent if body is not None else None, body.get(character.HEAD_BONE_KEY, "")
+    if body is None:
+        return
+    where, arm, bone = body.get(character.MOUTH_LIGHT_KEY), body.parent, body.get(
+        character.HEAD_BONE_KEY, "")  # fmt: skip
     if where is None or arm is None or bone not in arm.data.bones:
         return
     name, energy, radius = MOUTH_LIGHT
@@ -127,8 +129,9 @@ def _mouth_light(scene, body) -> None:
 
 def frame_face(scene, body=None) -> None:
     """A portrait camera on the face (eye level, the head filling the frame), key, fill and rim
-    area lights, and a neutral grey background; Workbench shows the painted colours with
-    studio light and cavity shading. Calling it again re-frames (the objects are reused)."""
+    area lights, the mouth light (:data:`MOUTH_LIGHT`), and a neutral grey background;
+    Workbench shows the painted colours with studio light and cavity shading. Calling it again
+    re-frames (the objects are reused)."""
     from mathutils import Vector
 
     body = body or _tagged("body")

@@ -325,6 +325,24 @@ def test_portrait_camera_and_three_lights(blender, short_take, tmp_path):
     assert max(info["world"]) - min(info["world"]) < 1e-6 and 0.1 < info["world"][0] < 0.3
 
 
+def test_framing_a_scene_without_a_character_adds_no_mouth_light(blender):
+    """``frame_face`` on an empty scene (a render before the character is built): the camera and
+    the key, fill and rim lights, no mouth light, and no error."""
+    from tests.conftest import ROOT
+
+    code = (
+        "import bpy, json, sys\n"
+        "sys.path.insert(0, sys.argv[1])\n"
+        "from facecast_blender import render\n"
+        "for o in list(bpy.data.objects): bpy.data.objects.remove(o)\n"
+        "render.frame_face(bpy.context.scene)\n"
+        "print(json.dumps({'lights': sorted(o.name for o in bpy.data.objects"
+        " if o.type == 'LIGHT'), 'camera': bpy.context.scene.camera is not None}))"
+    )
+    info = run_code(blender.python, code, ROOT / "blender")
+    assert info == {"lights": ["facecast_fill", "facecast_key", "facecast_rim"], "camera": True}
+
+
 def test_the_mouth_light_lights_the_open_mouth_only_and_turns_with_the_head(
     blender, short_take, tmp_path
 ):

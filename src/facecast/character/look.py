@@ -148,8 +148,9 @@ def mpfb_materials() -> dict[str, dict[str, float]]:
 
 
 def skin_colours(assets, body_index: np.ndarray | None = None, *, lit: bool = False) -> np.ndarray:
-    """(B, 4) linear RGBA per body vertex: skin, eyebrows and lips; the inside of the mouth is
-    :data:`MOUTH`, or :data:`MOUTH_LIT` when ``lit`` (the colours of EEVEE's and Cycles' material).
+    """(B, 4) linear RGBA per body vertex: skin, eyebrows and lips; the inside of the mouth and
+    the tongue are :data:`MOUTH` and :data:`TONGUE`, or :data:`MOUTH_LIT` and
+    :data:`TONGUE_LIT` when ``lit`` (the colours of EEVEE's and Cycles' material).
 
     Eyebrows: the vertices the brow shapes move by at least 35 % of their largest displacement,
     within a band from 0.55 to 1.9 eye radii above each eye centre and 0.2 to 2.4 eye radii out

@@ -133,7 +133,7 @@ class CharacterScene:
     colours : (B, 4) float32 — linear RGBA per body vertex (skin, eyebrows, lips;
         :mod:`facecast.character.look`), as Workbench shows them
     lit_colours : (B, 4) float32 — the same for EEVEE's and Cycles' material (the inside of
-        the mouth lighter: those engines shadow it)
+        the mouth and the tongue lighter: those engines shadow them)
     mouth_light : (3,) float64 — where the small light inside the mouth goes (None: no teeth)
     eye_colours : {"L"|"R": (E, 4) float32} — sclera, iris and pupil per eye vertex
     materials : {"skin"|"eye": {Principled BSDF input: value}} — MPFB2's surface settings
