@@ -38,6 +38,11 @@ def best(fn: Callable[[], object], repeat: int = 3) -> float:
     return min(times)
 
 
+def missed(report) -> str:
+    """A re-tracking report's misread emotions, ``intended→read``, or ``none``."""
+    return ", ".join(f"{a}→{b}" for a, b in report.emotions.items() if a != b) or "none"
+
+
 def write_readme_block(name: str, lines: list[str]) -> None:
     """Replace the README's ``<!-- bench:NAME -->`` … ``<!-- /bench:NAME -->`` block."""
     readme = ROOT / "README.md"

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from common import readme_args, render_take, require_blender, write_readme_block
+from common import missed, readme_args, render_take, require_blender, write_readme_block
 
 #: A person's mean brow raise at mid-brow (8.3 mm) over the CC0 shapes' (5.3 mm).
 BROW_GAIN = 1.57
@@ -99,8 +99,7 @@ def main() -> None:
         cells = []
         for name in ("demo", "held-out"):
             r, _ = rows[name, k]
-            missed = ", ".join(f"{a}→{b}" for a, b in r.emotions.items() if a != b) or "none"
-            cells.append(f"{r.mean_r:.3f} | {r.recognised} | {missed} | {r.jaccard:.3f}")
+            cells.append(f"{r.mean_r:.3f} | {r.recognised} | {missed(r)} | {r.jaccard:.3f}")
         fps = (rows["demo", k][1] + rows["held-out", k][1]) / 2
         lines.append(f"| {label} | {' | '.join(cells)} | {fps:.2f} |")
     print("\n".join(lines))

@@ -30,7 +30,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from common import readme_args, render_take, require_blender, write_readme_block
+from common import missed, readme_args, render_take, require_blender, write_readme_block
 
 
 def speed(video: Path) -> dict:
@@ -142,12 +142,11 @@ def main() -> None:
     ]
     for take, rows in results.items():
         for kind, r in rows.items():
-            missed = ", ".join(f"{k}→{v}" for k, v in r.emotions.items() if k != v) or "none"
             cost = "—" if kind == "direct" else f"{r.mean_r / rows['direct'].mean_r:.2f}×"
             lines.append(
                 f"| {take} | {NAMES[kind]} | {r.detected:.2f} | {r.mean_r:.3f} "
                 f"({len(r.channels)}) | {r.gaze_r:.3f} | {r.gaze_r_open:.3f} | {r.recognised} "
-                f"(missed: {missed}) | {r.jaccard:.3f} | {cost} |"
+                f"(missed: {missed(r)}) | {r.jaccard:.3f} | {cost} |"
             )
     for take, rows in results.items():
         blind = sorted(c for c, v in rows["direct"].channels.items() if v["r"] < 0.3)
