@@ -10,14 +10,25 @@ people, with ARKit-named expression shapes. It is not on a package registry, so 
 and not a test: pass a local checkout. Nothing of it is copied into facecast; the tool reads its
 OBJ files where they are.
 
+With ``--take demo`` or ``--take held-out`` it plays a whole performance instead — the judge
+benchmark's two takes (``benchmarks/retrack.py``), every ARKit channel ICT has driven straight
+from the take's weights as ``facecast render --direct`` drives the CC0 shapes, the eyeballs
+turned by the take's gaze and the lids by ICT's eyeLook shapes, the inside of the mouth, gums,
+tongue and teeth painted as facecast paints its own — and re-tracks it with ``facecast eval
+retrack``'s comparison: mean r over the moving channels, the emotions recognised, the gaze. It
+answers whether issue 12's targets are within this judge's reach on a face built from scans of
+real people.
+
 Usage: ``python tools/judge_reference_face.py ICT_FACEKIT_DIR [--channels a,b] [--compare]``
 (``--compare``: the same channels through ``facecast eval calibrate`` on the CC0 character beside
-it). Needs the bpy wheel (``make blender-env``) and MediaPipe.
+it), or ``python tools/judge_reference_face.py ICT_FACEKIT_DIR --take demo|held-out [--keep DIR]``.
+Needs the bpy wheel (``make blender-env``) and MediaPipe.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import subprocess
 import sys
@@ -25,6 +36,8 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+
+from facecast.character.look import EYE_COLOURS
 
 ROOT = Path(__file__).resolve().parents[1]
 BLENDER = ROOT / ".venv-blender" / "bin" / "python"
@@ -88,6 +101,109 @@ def prepare(ict: Path, channels, out: Path):
         names=np.array(kept),
     )
     return kept, missing, batch
+
+
+#: What a whole-take render shows besides the eyeballs, from ICT's README (vertex ranges): the
+#: face, head and neck; the mouth socket, the gums and tongue and the teeth, in facecast's
+#: Workbench paints for the inside of its own mouth (``facecast.character.look``).
+PARTS = ((0, SKIN_END, "skin"), (11248, 13294, "mouth"), (14062, 17039, "tongue"),
+         (17039, 21451, "teeth"))  # fmt: skip
+TAKE_FPS = 30.0  # the judge benchmark's render rate
+
+
+def take_weights(batch) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The take at ``TAKE_FPS``: (times, (T, 52) ARKit weights, (T, 2, 2) eye turns in degrees,
+    [eye][upwards, outwards]). A take whose gaze is in its eye angles gets the eyeLook weights
+    ``eval retrack`` reads from them (``facecast.channels.gaze_weights``); the eyeballs turn by
+    those weights back into degrees (``GAZE_FULL_DEG`` a full weight)."""
+    from facecast.channels import GAZE_CHANNELS, GAZE_FULL_DEG, gaze_weights, get_schema
+
+    names = get_schema("arkit52").channels
+    t_ref = batch.time - batch.time[0]
+    t = np.arange(int(np.floor(t_ref[-1] * TAKE_FPS + 1e-6)) + 1) / TAKE_FPS
+    raw = batch.weights_in("arkit52")
+    w = np.stack([np.interp(t, t_ref, raw[:, k]) for k in range(len(names))], axis=1)
+    look = [names.index(c) for c in GAZE_CHANNELS]
+    if np.ptp(w[:, look], axis=0).max() < 0.1 and np.ptp(batch.eyes) > 0.5:
+        eyes = np.stack([np.interp(t, t_ref, batch.eyes[:, k]) for k in range(4)], axis=1)
+        for c, v in gaze_weights(eyes).items():
+            w[:, names.index(c)] = v
+
+    def col(name):
+        return w[:, names.index(name)]
+
+    turn = np.stack([np.stack([col(f"eyeLookUp{s}") - col(f"eyeLookDown{s}"),
+                               col(f"eyeLookOut{s}") - col(f"eyeLookIn{s}")], axis=1)
+                     for s in ("Left", "Right")], axis=1) * GAZE_FULL_DEG  # fmt: skip
+    return t, w, turn
+
+
+def sphere_centre(points: np.ndarray) -> np.ndarray:
+    """The centre of the sphere fitted to ``points`` (least squares): ICT's sclera is denser at
+    the front, so its mean is not the eyeball's centre."""
+    a = np.c_[2 * points, np.ones(len(points))]
+    return np.linalg.lstsq(a, (points**2).sum(axis=1), rcond=None)[0][:3]
+
+
+def eye_paint(v: np.ndarray, faces, centre: np.ndarray) -> np.ndarray:
+    """Each eyeball polygon's paint (an index into ``EYE_COLOURS``) by its angle from the eye's
+    forward axis (+z), at facecast's own angular radii (``facecast.character.look``). ICT's iris
+    layer is a whole sphere under the cornea's, so the angle paints both."""
+    from facecast.character.look import IRIS_DEG, LIMBUS_DEG, PUPIL_DEG
+
+    out = np.zeros(len(faces), np.int32)
+    for k, f in enumerate(faces):
+        d = v[[i for i in f if i >= 0]].mean(axis=0) - centre
+        angle = np.degrees(np.arccos(np.clip(d[2] / np.linalg.norm(d), -1.0, 1.0)))
+        out[k] = int(np.searchsorted((PUPIL_DEG, IRIS_DEG, LIMBUS_DEG), angle, side="right"))
+        out[k] = 3 - out[k]  # pupil 3, iris 2, limbus 1, sclera 0 (EYE_COLOURS' order)
+    return out
+
+
+def prepare_take(ict: Path, batch, out: Path) -> list[str]:
+    """Write the mesh (skin, inside of the mouth, eyeballs), every ARKit channel ICT has and the
+    take's weights and eye turns at ``TAKE_FPS``; returns the channels ICT lacks."""
+    from facecast.channels import get_schema
+
+    folder = ict / "FaceXModel"
+    neutral, polys = read_obj(folder / "generic_neutral_mesh.obj", faces=True)
+    names = get_schema("arkit52").channels
+    kept = [c for c in names if ict_files(c, folder)]
+    _, w, turn = take_weights(batch)
+    faces, parts = [], []
+    for p in polys:
+        for k, (lo, hi, _) in enumerate(PARTS):
+            if lo <= min(p) and max(p) < hi:
+                faces.append(p + [-1] * (4 - len(p)))
+                parts.append(k)
+                break
+    eye_faces = [[p + [-1] * (4 - len(p)) for p in polys if lo <= min(p) and max(p) < hi]
+                 for lo, _, hi in EYES]  # fmt: skip
+    centres, paint = [], []
+    for (lo, iris_lo, _), fs in zip(EYES, eye_faces, strict=True):
+        c = sphere_centre(neutral[lo:iris_lo])
+        centres.append(c)
+        paint.append(eye_paint(neutral, fs, c))
+    offsets = np.stack(
+        [sum(read_obj(f) - neutral for f in ict_files(c, folder)) for c in kept]
+    ).astype(np.float32)
+    np.savez(
+        out / "take.npz",
+        neutral=neutral.astype(np.float32),
+        faces=np.array(faces, np.int32),
+        parts=np.array(parts, np.int32),
+        eye_left=np.array(eye_faces[0], np.int32),
+        eye_right=np.array(eye_faces[1], np.int32),
+        offsets=offsets,
+        weights=w[:, [names.index(c) for c in kept]].astype(np.float32),
+        turn=turn.astype(np.float32),
+        eye_centres=np.array(centres, np.float32),
+        eye_paint_left=paint[0],
+        eye_paint_right=paint[1],
+        eye_colours=np.array(list(EYE_COLOURS.values()), np.float32),
+        names=np.array(kept),
+    )
+    return [c for c in names if c not in kept]
 
 
 def magnitudes(ict: Path, channels) -> dict[str, tuple[float, float]]:
@@ -156,6 +272,14 @@ def render(out: Path, size: tuple[int, int]) -> None:  # runs under the bpy whee
             key.value = float(w[f, k])
             key.keyframe_insert("value", frame=f + 1)
     scene.frame_start, scene.frame_end = 1, len(w)
+    _stage(scene, v, size, out)
+    bpy.ops.render.render(animation=True)
+
+
+def _stage(scene, v: np.ndarray, size: tuple[int, int], out: Path) -> None:
+    """The camera on ICT's face area, filling the frame, and Workbench as the benchmarks use it."""
+    import bpy  # noqa: TID251 (this half runs under the bpy wheel; the core never imports it)
+
     face = v[:9409]  # the ICT "face area"
     height = np.ptp(face[:, 1])
     cam = bpy.data.objects.new("camera", bpy.data.cameras.new("camera"))
@@ -176,6 +300,65 @@ def render(out: Path, size: tuple[int, int]) -> None:  # runs under the bpy whee
     scene.world.color = (0.35, 0.35, 0.35)
     scene.render.image_settings.file_format = "PNG"
     scene.render.filepath = str(out / "frames" / "frame_")
+
+
+def render_take(out: Path, size: tuple[int, int]) -> None:  # runs under the bpy wheel
+    """The whole take on ICT's face: the shapes keyed per frame, the eyeballs as objects of
+    their own turned about their centres."""
+    import bpy  # noqa: TID251 (this half runs under the bpy wheel; the core never imports it)
+
+    d = np.load(out / "take.npz")
+    v = d["neutral"]
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    scene = bpy.context.scene
+    paints = {"skin": (0.72, 0.55, 0.47, 1), "mouth": (0.09, 0.02, 0.02, 1),
+              "tongue": (0.25, 0.08, 0.07, 1), "teeth": (0.78, 0.74, 0.64, 1)}  # fmt: skip
+    mats = {}
+    for name, rgba in paints.items():
+        mats[name] = bpy.data.materials.new(name)
+        mats[name].diffuse_color = rgba
+    me = bpy.data.meshes.new("ict")
+    me.from_pydata(v.tolist(), [], [[i for i in f if i >= 0] for f in d["faces"]])
+    me.update()
+    for _, _, name in PARTS:
+        me.materials.append(mats[name])
+    me.polygons.foreach_set("material_index", d["parts"])
+    me.polygons.foreach_set("use_smooth", np.ones(len(me.polygons), bool))
+    ob = bpy.data.objects.new("ict", me)
+    scene.collection.objects.link(ob)
+    ob.shape_key_add(name="Basis")
+    w = d["weights"]
+    for k, name in enumerate(d["names"]):
+        key = ob.shape_key_add(name=str(name))
+        key.data.foreach_set("co", (v + d["offsets"][k]).ravel())
+        key.slider_max = max(1.0, float(w[:, k].max()))
+        for f in range(len(w)):
+            key.value = float(w[f, k])
+            key.keyframe_insert("value", frame=f + 1)
+    eye_mats = []
+    for k, rgb in enumerate(d["eye_colours"]):
+        eye_mats.append(bpy.data.materials.new(f"eye{k}"))
+        eye_mats[-1].diffuse_color = (*rgb.tolist(), 1.0)
+    for e, side in enumerate(("left", "right")):
+        lo, _, hi = EYES[e]
+        c = d["eye_centres"][e]
+        em = bpy.data.meshes.new(f"eye_{side}")
+        em.from_pydata((v[lo:hi] - c).tolist(), [],
+                       [[i - lo for i in f if i >= 0] for f in d[f"eye_{side}"]])  # fmt: skip
+        em.update()
+        for m in eye_mats:
+            em.materials.append(m)
+        em.polygons.foreach_set("material_index", d[f"eye_paint_{side}"])
+        em.polygons.foreach_set("use_smooth", np.ones(len(em.polygons), bool))
+        eye = bpy.data.objects.new(f"eye_{side}", em)
+        eye.location = c.tolist()
+        scene.collection.objects.link(eye)
+        sign = 1.0 if e == 0 else -1.0  # the left eye (+x) looks outwards by turning about +y
+        for f, (up, outwards) in enumerate(d["turn"][:, e]):
+            eye.rotation_euler = (np.radians(-up), np.radians(sign * outwards), 0.0)
+            eye.keyframe_insert("rotation_euler", frame=f + 1)
+    scene.frame_start, scene.frame_end = 1, len(w)
+    _stage(scene, v, size, out)
     bpy.ops.render.render(animation=True)
 
 
@@ -189,21 +372,61 @@ def track(out: Path, reference):
     return visibility(read_video(str(video)), reference)
 
 
+def whole_take(ict: Path, which: str, keep: Path | None) -> None:
+    """Render the demo or held-out take on ICT's face, re-track it and print what the judge
+    benchmark prints for facecast's renders."""
+    from facecast.demo.performance import held_out, six_emotions
+    from facecast.evaluation.retrack import Label, compare
+    from facecast.sources.mediapipe import read_video
+    from facecast.video import encode_frames
+
+    batch, segments = (six_emotions if which == "demo" else held_out)()
+    labels = [Label(s.start, s.end, s.emotion) for s in segments]
+    with tempfile.TemporaryDirectory() as tmp:
+        out = keep or Path(tmp)
+        (out / "frames").mkdir(parents=True, exist_ok=True)
+        missing = prepare_take(ict, batch, out)
+        subprocess.run([str(BLENDER), __file__, "--render-take", str(out), "320", "240"],
+                       check=True, capture_output=True)  # fmt: skip
+        frames = sorted((out / "frames").glob("frame_*.png"))
+        video = encode_frames(frames, TAKE_FPS, out / "ict_take.mp4")
+        r = compare(read_video(str(video)), batch, labels=labels)
+        if keep:
+            (out / "report.json").write_text(json.dumps(r.as_dict(), indent=1), "utf-8")
+    missed = ", ".join(f"{k}→{v}" for k, v in r.emotions.items() if k != v) or "none"
+    print(f"| {which} on the ICT FaceKit (direct) | {r.detected:.2f} | {r.mean_r:.3f} "
+          f"({len(r.channels)}) | {r.gaze_r:.3f} | {r.gaze_r_open:.3f} | {r.recognised} "
+          f"(missed: {missed}) | {r.jaccard:.3f} |")  # fmt: skip
+    for seg in r.segments:
+        cos = ", ".join(f"{k} {v:+.2f}" for k, v in seg["cosine"].items())
+        print(f"  {seg['emotion']} -> {seg['recognised']}: {cos}")
+    weak = sorted(k for k, c in r.channels.items() if c["r"] < 0.3)
+    print(f"  channels read with r < 0.3: {', '.join(weak) or 'none'}")
+    if missing:
+        print(f"  no ICT shape for {', '.join(missing)}")
+
+
 def main() -> None:
-    if "--render" in sys.argv:  # the Blender half
-        i = sys.argv.index("--render")
-        render(Path(sys.argv[i + 1]), (int(sys.argv[i + 2]), int(sys.argv[i + 3])))
-        return
+    for flag, half in (("--render", render), ("--render-take", render_take)):
+        if flag in sys.argv:  # the Blender half
+            i = sys.argv.index(flag)
+            half(Path(sys.argv[i + 1]), (int(sys.argv[i + 2]), int(sys.argv[i + 3])))
+            return
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("ict", type=Path, help="a checkout of github.com/ICT-VGL/ICT-FaceKit")
     ap.add_argument("--channels", default=None, help="ARKit channels (default: calibrate's 43)")
     ap.add_argument("--compare", action="store_true", help="facecast's own character beside it")
     ap.add_argument("--keep", type=Path, default=None, help="keep the frames and video here")
+    ap.add_argument("--take", choices=("demo", "held-out"), default=None,
+                    help="play the judge benchmark's take instead and re-track it")  # fmt: skip
     args = ap.parse_args()
-    from facecast.demo.performance import calibration
-
     if not (args.ict / "FaceXModel" / "generic_neutral_mesh.obj").is_file():
         raise SystemExit(f"{args.ict}: not an ICT FaceKit checkout (no FaceXModel/)")
+    if args.take:
+        whole_take(args.ict, args.take, args.keep)
+        return
+    from facecast.demo.performance import calibration
+
     if args.channels:
         channels = tuple(args.channels.split(","))
     else:

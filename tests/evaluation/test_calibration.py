@@ -163,3 +163,58 @@ def test_the_reference_face_tool_finds_icts_shape_for_each_arkit_channel(tmp_pat
     assert ict_files("tongueOut", folder) == []
     v, f = read_obj(folder / "jawLeft.obj", faces=True)
     assert v.tolist() == [[1, 2, 3], [4, 5, 6]] and f == [[0, 1, 0]]
+
+
+def _reference_tool():
+    import sys
+
+    from tests.conftest import ROOT
+
+    sys.path.insert(0, str(ROOT / "tools"))
+    try:
+        import judge_reference_face
+    finally:
+        sys.path.remove(str(ROOT / "tools"))
+    return judge_reference_face
+
+
+def test_the_reference_face_tool_turns_the_eyeballs_by_the_takes_gaze():
+    """``--take``: a take whose gaze is in eye angles (as the demo's) is played at 30 frames/s
+    with the eyeLook weights ``eval retrack`` reads from those angles, and each eyeball turns by
+    them back in degrees: a look up and to the performer's right is the left eye turning
+    inwards and the right eye outwards, both upwards."""
+    tool = _reference_tool()
+    n = 61  # 1 s at 60 frames/s
+    eyes = np.zeros((n, 4))
+    eyes[:, 0] = eyes[:, 2] = np.linspace(0.0, -7.0, n)  # pitch < 0: up
+    eyes[:, 1] = eyes[:, 3] = np.linspace(0.0, 14.0, n)  # yaw > 0: to the performer's right
+    batch = FrameBatch(time=np.arange(n) / 60.0, weights=np.zeros((n, len(ARKIT))), schema=ARKIT,
+                       eyes=eyes)  # fmt: skip
+    t, w, turn = tool.take_weights(batch)
+    assert len(t) == 31 and np.allclose(np.diff(t), 1 / 30)
+    assert np.allclose(turn[-1], [[7.0, -14.0], [7.0, 14.0]], atol=1e-9)  # [eye][up, outwards]
+    assert np.allclose(turn[15], [[3.5, -7.0], [3.5, 7.0]], atol=1e-9)  # resampled halfway
+    assert w[-1, ARKIT.index["eyeLookInLeft"]] == pytest.approx(14 / 35)
+    assert w[-1, ARKIT.index["eyeLookOutRight"]] == pytest.approx(14 / 35)
+    assert w[-1, ARKIT.index["eyeLookUpLeft"]] == pytest.approx(7 / 35)
+    assert w[-1, ARKIT.index["eyeLookOutLeft"]] == 0.0
+
+
+def test_the_reference_face_tool_paints_the_eye_by_angle_from_its_centre():
+    """ICT's sclera is denser at the front, so the eyeball's centre is a sphere fit, not a mean;
+    each polygon is painted pupil, iris, limbus or sclera by its angle from the forward axis."""
+    tool = _reference_tool()
+    rng = np.random.default_rng(7)
+    centre, radius = np.array([3.1, 3.6, 8.0]), 1.58
+    d = rng.normal(size=(400, 3))
+    d[:, 2] = np.abs(d[:, 2]) * 3  # crowded at the front, like ICT's
+    points = centre + radius * d / np.linalg.norm(d, axis=1, keepdims=True)
+    assert np.linalg.norm(points.mean(axis=0) - centre) > 0.5
+    assert np.allclose(tool.sphere_centre(points), centre, atol=1e-9)
+    angles = (0.0, 10.0, 20.0, 29.0, 45.0, 170.0)  # degrees from +z
+    v = np.array([centre + radius * np.array([np.sin(np.radians(a)), 0.0, np.cos(np.radians(a))])
+                  for a in angles])  # fmt: skip
+    faces = [[k, k, k, -1] for k in range(len(angles))]  # one vertex a polygon: its own angle
+    paint = tool.eye_paint(v, faces, centre)
+    names = list(tool.EYE_COLOURS)
+    assert [names[p] for p in paint] == ["pupil", "pupil", "iris", "limbus", "sclera", "sclera"]
