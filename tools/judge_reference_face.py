@@ -19,9 +19,17 @@ retrack``'s comparison: mean r over the moving channels, the emotions recognised
 answers whether issue 12's targets are within this judge's reach on a face built from scans of
 real people.
 
+With ``--travel`` it measures how far each ARKit shape at 1 moves the judge's face landmarks
+on both faces (the mean travel of the ten MediaPipe landmarks that move most, in interocular
+distances, Workbench at 640×480; the CC0 character as its data has it, without
+``facecast.character.assets.FACE_UNIT_GAINS``) and prints the ratio and the gain that rule
+gives: where the CC0 shape falls short by more than 15 %, a pair's sides by their mean, at most
+2.5 — the table ``FACE_UNIT_GAINS`` was made from.
+
 Usage: ``python tools/judge_reference_face.py ICT_FACEKIT_DIR [--channels a,b] [--compare]``
 (``--compare``: the same channels through ``facecast eval calibrate`` on the CC0 character beside
-it), or ``python tools/judge_reference_face.py ICT_FACEKIT_DIR --take demo|held-out [--keep DIR]``.
+it), ``python tools/judge_reference_face.py ICT_FACEKIT_DIR --take demo|held-out [--keep DIR]`` or
+``python tools/judge_reference_face.py ICT_FACEKIT_DIR --travel [--keep DIR]``.
 Needs the bpy wheel (``make blender-env``) and MediaPipe.
 """
 
@@ -406,6 +414,100 @@ def whole_take(ict: Path, which: str, keep: Path | None) -> None:
         print(f"  no ICT shape for {', '.join(missing)}")
 
 
+#: ``--travel``: how many landmarks make a shape's travel, the shortfall that earns a gain, the cap
+TRAVEL_TOP, TRAVEL_SHORT, TRAVEL_CAP = 10, 1.15, 2.5
+
+
+def landmark_travel(frames: list[Path]) -> np.ndarray:
+    """Each frame's landmark travel from the first (a neutral face): the mean of the
+    ``TRAVEL_TOP`` largest displacements of MediaPipe's 478 face landmarks, over the distance
+    between the two iris centres (landmarks 468 and 473) at rest."""
+    from PIL import Image
+
+    from facecast.sources.mediapipe import _import, _quiet_native, find_model
+
+    _, mp, vision, base_options = _import()
+    options = vision.FaceLandmarkerOptions(
+        base_options=base_options(model_asset_path=str(find_model())), num_faces=1
+    )
+    points = []
+    with _quiet_native():
+        landmarker = vision.FaceLandmarker.create_from_options(options)
+        for f in frames:
+            rgb = np.ascontiguousarray(np.asarray(Image.open(f).convert("RGB")))
+            found = landmarker.detect(mp.Image(image_format=mp.ImageFormat.SRGB, data=rgb))
+            if not found.face_landmarks:
+                raise SystemExit(f"{f}: no face found")
+            h, w = rgb.shape[:2]
+            points.append([[p.x * w, p.y * h] for p in found.face_landmarks[0]])
+        landmarker.close()
+    p = np.array(points)
+    ipd = np.linalg.norm(p[0, 468] - p[0, 473])
+    moved = np.sort(np.linalg.norm(p - p[0], axis=2), axis=1)[:, -TRAVEL_TOP:]
+    return moved.mean(axis=1) / ipd
+
+
+def travel(ict: Path, keep: Path | None) -> None:
+    """Each calibration channel at 1 on both faces: the landmark travel, the ratio, the gain."""
+    from facecast.channels import get_schema
+    from facecast.character.assets import FACE_UNIT_GAINS, pack_assets
+    from facecast.demo.performance import calibration
+    from facecast.frames import FrameBatch
+    from facecast.pipeline import bake_take
+    from facecast.takes import Take
+
+    schema = get_schema("arkit52")
+    channels = [p.channel for p in calibration()[1]]
+    w = np.zeros((len(channels) + 1, len(schema)))
+    for i, c in enumerate(channels):
+        w[i + 1, schema.index[c]] = 1.0
+    batch = FrameBatch(time=np.arange(len(w)) / TAKE_FPS, weights=w, schema=schema,
+                       source={"format": "facecast-demo", "fps": TAKE_FPS})  # fmt: skip
+    with tempfile.TemporaryDirectory() as tmp:
+        out = keep or Path(tmp)
+        (out / "frames").mkdir(parents=True, exist_ok=True)
+        prepare_take(ict, batch, out)
+        subprocess.run([str(BLENDER), __file__, "--render-take", str(out), "640", "480"],
+                       check=True, capture_output=True)  # fmt: skip
+        ict_travel = landmark_travel(sorted((out / "frames").glob("frame_*.png")))
+        packed = pack_assets(out / "cc0.npz")  # the CC0 data as it is: the gains divided out
+        with np.load(packed, allow_pickle=False) as z:
+            data = {k: z[k] for k in z.files}
+        names = [str(n) for n in data["shape_names"]]
+        for name, gain in FACE_UNIT_GAINS.items():
+            k = names.index(name)
+            data["deltas"][data["indptr"][k] : data["indptr"][k + 1]] /= gain
+        np.savez_compressed(packed, **data)
+        take = out / "travel.fctake"
+        Take.from_frames(batch).save(take)
+        bake_take(take, TAKE_FPS)
+        env = {**os.environ, "FACECAST_BLENDER_PYTHON": str(BLENDER),
+               "FACECAST_ASSETS": str(packed)}  # fmt: skip
+        cmd = [sys.executable, "-m", "facecast", "render", str(take), "--direct", "-o",
+               str(out / "cc0"), "--size", "640x480", "-q"]  # fmt: skip
+        subprocess.run(cmd, check=True, env=env)
+        cc0_travel = landmark_travel(sorted((out / "cc0").glob("frame_*.png")))
+    ratio = dict(zip(channels, ict_travel[1:] / np.maximum(cc0_travel[1:], 1e-9), strict=True))
+    gains = gains_by_rule(ratio)
+    print("| channel | landmark travel, interocular distances: CC0 | ICT | ICT / CC0 | gain by the "
+          "rule | FACE_UNIT_GAINS |")  # fmt: skip
+    print("|---|---|---|---|---|---|")
+    for i, c in enumerate(channels):
+        print(f"| {c} | {cc0_travel[i + 1]:.3f} | {ict_travel[i + 1]:.3f} | {ratio[c]:.2f} | "
+              f"{gains[c]:.2f} | {FACE_UNIT_GAINS.get(c, 1.0):.2f} |")  # fmt: skip
+
+
+def gains_by_rule(ratio: dict[str, float]) -> dict[str, float]:
+    """Each channel's gain from its travel ratio (ICT / CC0): a pair's two sides by their mean;
+    1 unless that falls short of ICT by more than ``TRAVEL_SHORT``; at most ``TRAVEL_CAP``."""
+    out = {}
+    for c, r in ratio.items():
+        pair = [c.replace(a, b) for a, b in (("Left", "Right"), ("Right", "Left")) if a in c]
+        mean = float(np.mean([r] + [ratio[p] for p in pair if p in ratio]))
+        out[c] = round(min(mean, TRAVEL_CAP), 2) if mean > TRAVEL_SHORT else 1.0
+    return out
+
+
 def main() -> None:
     for flag, half in (("--render", render), ("--render-take", render_take)):
         if flag in sys.argv:  # the Blender half
@@ -419,11 +521,16 @@ def main() -> None:
     ap.add_argument("--keep", type=Path, default=None, help="keep the frames and video here")
     ap.add_argument("--take", choices=("demo", "held-out"), default=None,
                     help="play the judge benchmark's take instead and re-track it")  # fmt: skip
+    ap.add_argument("--travel", action="store_true",
+                    help="each shape's landmark travel on both faces")  # fmt: skip
     args = ap.parse_args()
     if not (args.ict / "FaceXModel" / "generic_neutral_mesh.obj").is_file():
         raise SystemExit(f"{args.ict}: not an ICT FaceKit checkout (no FaceXModel/)")
     if args.take:
         whole_take(args.ict, args.take, args.keep)
+        return
+    if args.travel:
+        travel(args.ict, args.keep)
         return
     from facecast.demo.performance import calibration
 

@@ -89,13 +89,18 @@ def _retrack(video, take, *extra):
 # Again on 2026-12-20 (FXAA), paper-fit on the performer's sides: rig 0.525, gaze r 0.74 (0.77
 # with the eyes open), 5 of 6 (fear read as surprise), J 0.68; direct 0.493 (the same render:
 # the judge's run-to-run spread, README), gaze 0.75, 6 of 6, J 0.65.
+# 2026-12-21, the face units raised to a scanned face's landmark travel (FACE_UNIT_GAINS) and
+# the presets re-solved for them (FXAA): rig 0.614, gaze r 0.78 (0.80 open), 5 of 6 (fear read
+# as surprise), J 0.52; direct 0.611, gaze r 0.79, 5 of 6 (fear as surprise), J 0.55. J falls
+# as the readings grow: the virtual respondent's faint readings rated every scale 0, which the
+# ideal table scores 0.71 (README, "The judge").
 # Issue 12 asks for 6 of 6 and mean r ≥ 0.75 from the default mapping: not reached (README).
 # (The grey character before painted eyes, brows, lips, lashes and teeth: rig 0.51, 4 of 6,
 # J 0.59; direct 0.42, 3 of 6, J 0.55.)
 MEASURED = {
-    "rig": {"detected": 1.0, "mean_r": 0.50, "recognised": 5, "jaccard": 0.64,
+    "rig": {"detected": 1.0, "mean_r": 0.56, "recognised": 5, "jaccard": 0.46,
             "must": {"happiness", "anger", "disgust", "surprise", "sadness"}},
-    "direct": {"detected": 1.0, "mean_r": 0.47, "recognised": 5, "jaccard": 0.6,
+    "direct": {"detected": 1.0, "mean_r": 0.56, "recognised": 5, "jaccard": 0.48,
                "must": {"happiness", "anger", "disgust", "surprise", "sadness"}},
 }  # fmt: skip
 

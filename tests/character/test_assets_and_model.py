@@ -50,6 +50,28 @@ def test_one_face_unit_moves_exactly_its_vertices(model):
     np.testing.assert_allclose(half - model.base, (out - model.base) / 2, atol=1e-6)
 
 
+def test_short_face_units_are_raised_to_the_scanned_faces_travel(model):
+    """FACE_UNIT_GAINS (measured with tools/judge_reference_face.py --travel): the upper-lip
+    raise moves its vertices 1.9× as far as the CC0 target file says, the brow's outer raise
+    2.08×; a shape with no gain (the jaw, the sneer) moves exactly as the file says."""
+    from facecast.character.assets import FACE_UNIT_GAINS
+
+    src = find_assets()
+    a = model.assets
+    for name, gain in (("mouthUpperUpLeft", 1.9), ("browOuterUpRight", 2.08),
+                       ("noseSneerLeft", 1.0), ("jawOpen", 1.0)):  # fmt: skip
+        idx, delta = _read_target(src.faceunits_dir / f"{name}.target")
+        got_idx, got = a.shape(name)
+        np.testing.assert_array_equal(got_idx, idx)
+        np.testing.assert_allclose(got, gain * to_blender(delta), rtol=1e-5, atol=1e-7)
+    names = set(a.shape_names)
+    for name, gain in FACE_UNIT_GAINS.items():
+        assert name in names and 1.15 < gain <= 2.5, name
+        other = name.replace("Left", "Right") if "Left" in name else name.replace("Right", "Left")
+        assert FACE_UNIT_GAINS.get(other, gain) == gain, name  # a pair's two sides alike
+    assert not {n for n in FACE_UNIT_GAINS if n.startswith(("jaw", "noseSneer", "eye"))}
+
+
 def test_drivers_follow_the_mhx_formula_and_clamp(model):
     rig = load_rig("mhx-panel")
     dm = DriverMatrix.build(rig, model.shape_names)
@@ -93,7 +115,7 @@ def test_eyes_and_head(model):
     assert np.abs(nod - verts[:1]).max() > 0.01
 
 
-def test_folder_source_cache_and_rebuild(tmp_path, model):
+def test_folder_source_cache_and_rebuild(tmp_path, model, monkeypatch):
     src = find_assets()
     root = tmp_path / "mpfb"
     for rel in ("3dobjs/base.obj", "mesh_metadata/basemesh_vertex_groups.json"):
@@ -112,6 +134,14 @@ def test_folder_source_cache_and_rebuild(tmp_path, model):
     target.write_text(target.read_text().replace("35 0 -.001 0", "35 0 -.002 0", 1))
     changed = load_assets(root, cache=cache)
     assert changed.cache != a.cache and len(list(cache.glob("*.npz"))) == 2
+    # a changed gain table rebuilds too (a stale cache would keep the old shapes)
+    from facecast.character import assets as mod
+
+    before = changed.shape("browInnerUp")[1].copy()
+    monkeypatch.setitem(mod.FACE_UNIT_GAINS, "browInnerUp", mod.FACE_UNIT_GAINS["browInnerUp"] * 2)
+    regained = load_assets(root, cache=cache)
+    assert regained.cache != changed.cache and len(list(cache.glob("*.npz"))) == 3
+    np.testing.assert_allclose(regained.shape("browInnerUp")[1], 2 * before, rtol=1e-5)
 
 
 def test_missing_assets_say_how_to_install(tmp_path, monkeypatch):

@@ -130,9 +130,11 @@ def test_cli_evaluate_solve_heatmap_info(tmp_path, model):
     r = run("mapping", "solve", "--source-schema", "faceshift51", "-o", tmp_path / "fs.json")
     assert r.returncode == 0 and "standard poses: mean" in r.stderr
     assert load_mapping(tmp_path / "fs.json").source_schema == "faceshift51"
+    # refit reports the paper's own error first: the same figure as `mapping evaluate` gave
+    before = f"standard poses: mean {data['overall']['mean_mm']:.3f} -> "
     for sides, lid in (("performer", "PUpLid_L"), ("base", "PUpLid_R")):
         r = run("mapping", "refit", "--sides", sides, "-o", tmp_path / f"{sides}.json")
-        assert r.returncode == 0 and "standard poses: mean 0.639" in r.stderr, r.stderr
+        assert r.returncode == 0 and before in r.stderr, r.stderr
         fit = load_mapping(tmp_path / f"{sides}.json")
         assert {e.control for e in fit.entries if e.source == "EyeBlink_L"} == {lid}
     r = run("mapping", "refit", "--sides", "mirror", "-o", tmp_path / "bad.json")

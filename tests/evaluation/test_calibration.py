@@ -218,3 +218,28 @@ def test_the_reference_face_tool_paints_the_eye_by_angle_from_its_centre():
     paint = tool.eye_paint(v, faces, centre)
     names = list(tool.EYE_COLOURS)
     assert [names[p] for p in paint] == ["pupil", "pupil", "iris", "limbus", "sclera", "sclera"]
+
+
+def test_the_reference_face_tool_gives_a_gain_where_the_character_falls_short():
+    """``--travel``'s rule for FACE_UNIT_GAINS: a pair's sides by their mean, no gain within
+    15 % of the scanned face, at most 2.5; the rule on the measured ratios gives the table's
+    values (the sneer and the jaw, which the table leaves out, aside)."""
+    from facecast.character.assets import FACE_UNIT_GAINS
+
+    tool = _reference_tool()
+    got = tool.gains_by_rule({"browOuterUpLeft": 2.20, "browOuterUpRight": 1.95, "jawOpen": 1.10,
+                              "mouthShrugLower": 2.65, "eyeWideLeft": 0.59, "mouthFunnel": 1.22,
+                              "cheekSquintLeft": 1.64})  # fmt: skip
+    assert got == {"browOuterUpLeft": 2.08, "browOuterUpRight": 2.08, "jawOpen": 1.0,
+                   "mouthShrugLower": 2.5, "eyeWideLeft": 1.0, "mouthFunnel": 1.22,
+                   "cheekSquintLeft": 1.64}  # fmt: skip
+    # the ratios measured on 2026-12-21 (docs/character.md) give the shipped table
+    measured = {"browInnerUp": 1.73, "browOuterUpLeft": 2.20, "browOuterUpRight": 1.95,
+                "cheekPuff": 1.85, "cheekSquintLeft": 1.64, "cheekSquintRight": 2.68,
+                "mouthFunnel": 1.22, "mouthLeft": 2.29, "mouthRight": 2.36,
+                "mouthLowerDownLeft": 1.73, "mouthLowerDownRight": 1.20, "mouthRollLower": 1.79,
+                "mouthShrugLower": 2.65, "mouthShrugUpper": 1.60, "mouthStretchLeft": 1.32,
+                "mouthStretchRight": 1.32, "mouthUpperUpLeft": 1.66, "mouthUpperUpRight": 2.13,
+                "browDownLeft": 1.12, "browDownRight": 1.14, "mouthPressLeft": 0.46}  # fmt: skip
+    rule = {c: g for c, g in tool.gains_by_rule(measured).items() if g != 1.0}
+    assert rule == pytest.approx(FACE_UNIT_GAINS, abs=0.011)

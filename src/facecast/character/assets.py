@@ -26,6 +26,7 @@ from facecast.errors import FacecastError
 __all__ = [
     "ANNY_VERSION",
     "ARKIT_UNITS",
+    "FACE_UNIT_GAINS",
     "INSTALL_HINT",
     "AssetSource",
     "FaceAssets",
@@ -37,7 +38,7 @@ __all__ = [
 
 ANNY_VERSION = "0.6.2"
 INSTALL_HINT = f"pip install --no-deps anny=={ANNY_VERSION}"
-CACHE_VERSION = 3
+CACHE_VERSION = 4  # 4: FACE_UNIT_GAINS
 #: MakeHuman's default human mixes the three expression-unit variants equally.
 DEFAULT_ETHNIC = {"caucasian": 1 / 3, "african": 1 / 3, "asian": 1 / 3}
 LICENCES = {
@@ -45,6 +46,26 @@ LICENCES = {
     "face units (faceunits01)": "CC0 1.0 (Face Units asset pack by Mika Suominen)",
 }
 ARKIT_UNITS = None  # filled from the schema table on first use
+#: Gains on the CC0 face units where they move the face less than a face registered to scans of
+#: real people does, as the judge's landmarks see it: for each ARKit shape at 1, the mean travel
+#: of the ten MediaPipe face landmarks that move most, in interocular distances, on the ICT
+#: FaceKit (USC ICT, MIT licence) over that on this character, both rendered alike (Workbench,
+#: 640×480, ``tools/judge_reference_face.py --travel``, 2026-12-21). Kept where the CC0 shape
+#: falls short by more than 15 %, a pair's two sides by their mean, at most 2.5. Not raised:
+#: the jaw shapes (they move the teeth and tongue, the skull's travel) and noseSneer (ICT's
+#: moves the landmarks 3.9–6.7× as far, but the CC0 sneer raised ×2.5 reads as a brow lowerer:
+#: the demo's and the held-out take's disgust both read as anger). Shapes that move farther than
+#: ICT's (eyeSquint, eyeWide, mouthPress, mouthFrown, mouthRollUpper) are left as they are.
+#: docs/character.md has the method; the README's judge section what it did to the figures.
+FACE_UNIT_GAINS = {
+    "browInnerUp": 1.73, "browOuterUpLeft": 2.08, "browOuterUpRight": 2.08,
+    "cheekPuff": 1.85, "cheekSquintLeft": 2.16, "cheekSquintRight": 2.16,
+    "mouthFunnel": 1.22, "mouthLeft": 2.32, "mouthRight": 2.32,
+    "mouthLowerDownLeft": 1.47, "mouthLowerDownRight": 1.47, "mouthRollLower": 1.79,
+    "mouthShrugLower": 2.5, "mouthShrugUpper": 1.6,
+    "mouthStretchLeft": 1.32, "mouthStretchRight": 1.32,
+    "mouthUpperUpLeft": 1.9, "mouthUpperUpRight": 1.9,
+}  # fmt: skip
 
 
 class AssetsMissing(FacecastError):
@@ -202,7 +223,9 @@ def cache_dir() -> Path:
 
 
 def _key(src: AssetSource, ethnic: dict[str, float]) -> str:
-    h = hashlib.sha256(f"v{CACHE_VERSION}|{sorted(ethnic.items())}".encode())
+    # the gains are part of the key: a changed table rebuilds the cache
+    gains = sorted(FACE_UNIT_GAINS.items())
+    h = hashlib.sha256(f"v{CACHE_VERSION}|{sorted(ethnic.items())}|{gains}".encode())
     for p in src.files():
         st = p.stat()
         h.update(f"{p}|{st.st_size}|{st.st_mtime_ns}".encode())
@@ -276,7 +299,7 @@ def _build(src: AssetSource, ethnic: dict[str, float]) -> dict[str, np.ndarray]:
         names.append(name)
         kinds.append("face-unit")
         idx_list.append(i)
-        delta_list.append(to_blender(d))
+        delta_list.append(to_blender(d) * np.float32(FACE_UNIT_GAINS.get(name, 1.0)))
     variants = {k: w for k, w in ethnic.items() if w > 0}
     unit_names = sorted(
         re.sub(r"\.target(\.gz)?$", "", p.name)
