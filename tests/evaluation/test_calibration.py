@@ -233,7 +233,7 @@ def test_the_reference_face_tool_gives_a_gain_where_the_character_falls_short():
     assert got == {"browOuterUpLeft": 2.08, "browOuterUpRight": 2.08, "jawOpen": 1.0,
                    "mouthShrugLower": 2.5, "eyeWideLeft": 1.0, "mouthFunnel": 1.22,
                    "cheekSquintLeft": 1.64}  # fmt: skip
-    # the ratios measured on 2026-12-21 (docs/character.md) give the shipped table
+    # the ratios `--travel` measured on 2026-12-21 (its table, rounded) give the shipped table
     measured = {"browInnerUp": 1.73, "browOuterUpLeft": 2.20, "browOuterUpRight": 1.95,
                 "cheekPuff": 1.85, "cheekSquintLeft": 1.64, "cheekSquintRight": 2.68,
                 "mouthFunnel": 1.22, "mouthLeft": 2.29, "mouthRight": 2.36,
