@@ -48,13 +48,7 @@ def scaled_brows(out: Path) -> Path:
     from facecast.character.assets import load_assets, pack_assets
 
     packed = pack_assets(out.with_name("plain.npz"))
-    with np.load(packed, allow_pickle=False) as z:
-        data = {k: z[k] for k in z.files}
-    names = [str(s) for s in data["shape_names"]]
-    for name in BROW_RAISE:
-        s = names.index(name)
-        data["deltas"][data["indptr"][s] : data["indptr"][s + 1]] *= BROW_GAIN
-    np.savez_compressed(out, **data)
+    pack_assets(out, scale=dict.fromkeys(BROW_RAISE, BROW_GAIN))
     a, b = load_assets(packed), load_assets(out)  # the scaled file loads and differs as meant
     i, d = a.shape("browInnerUp")
     j, e = b.shape("browInnerUp")

@@ -217,7 +217,8 @@ def prepare_take(ict: Path, batch, out: Path) -> list[str]:
 def magnitudes(ict: Path, channels) -> dict[str, tuple[float, float]]:
     """Each channel's largest vertex offset in interocular distances, (ICT, facecast's CC0): how
     strong each face's shape is, in the face's own size (ICT: the eyeball centres; CC0: the
-    eye joints)."""
+    eye joints). The CC0 shapes as facecast builds them, ``FACE_UNIT_GAINS`` applied (the
+    README's table of these was measured before the gains)."""
     from facecast.character.assets import load_assets
 
     folder = ict / "FaceXModel"
@@ -271,17 +272,24 @@ def render(out: Path, size: tuple[int, int]) -> None:  # runs under the bpy whee
                 q = v[list(p.vertices)].mean(axis=0)
                 front = q[2] > c[2] and np.linalg.norm(q[:2] - c[:2]) < 0.95 * r
                 p.material_index = 2 if front else 1
-    ob.shape_key_add(name="Basis")
     w = d["weights"]
-    for k, name in enumerate(d["names"]):
-        key = ob.shape_key_add(name=str(name))
-        key.data.foreach_set("co", (v + d["offsets"][k]).ravel())
-        for f in range(len(w)):
-            key.value = float(w[f, k])
-            key.keyframe_insert("value", frame=f + 1)
+    _keyed_shapes(ob, v, d["offsets"], d["names"], w)
     scene.frame_start, scene.frame_end = 1, len(w)
     _stage(scene, v, size, out)
     bpy.ops.render.render(animation=True)
+
+
+def _keyed_shapes(ob, v: np.ndarray, offsets: np.ndarray, names, w: np.ndarray) -> None:
+    """ICT's shapes on ``ob`` as shape keys, each keyed at every frame with its weight in ``w``
+    (frames × shapes; a weight past 1 gets the slider's room)."""
+    ob.shape_key_add(name="Basis")
+    for k, name in enumerate(names):
+        key = ob.shape_key_add(name=str(name))
+        key.data.foreach_set("co", (v + offsets[k]).ravel())
+        key.slider_max = max(1.0, float(w[:, k].max()))
+        for f in range(len(w)):
+            key.value = float(w[f, k])
+            key.keyframe_insert("value", frame=f + 1)
 
 
 def _stage(scene, v: np.ndarray, size: tuple[int, int], out: Path) -> None:
@@ -334,15 +342,8 @@ def render_take(out: Path, size: tuple[int, int]) -> None:  # runs under the bpy
     me.polygons.foreach_set("use_smooth", np.ones(len(me.polygons), bool))
     ob = bpy.data.objects.new("ict", me)
     scene.collection.objects.link(ob)
-    ob.shape_key_add(name="Basis")
     w = d["weights"]
-    for k, name in enumerate(d["names"]):
-        key = ob.shape_key_add(name=str(name))
-        key.data.foreach_set("co", (v + d["offsets"][k]).ravel())
-        key.slider_max = max(1.0, float(w[:, k].max()))
-        for f in range(len(w)):
-            key.value = float(w[f, k])
-            key.keyframe_insert("value", frame=f + 1)
+    _keyed_shapes(ob, v, d["offsets"], d["names"], w)
     eye_mats = []
     for k, rgb in enumerate(d["eye_colours"]):
         eye_mats.append(bpy.data.materials.new(f"eye{k}"))
@@ -470,14 +471,8 @@ def travel(ict: Path, keep: Path | None) -> None:
         subprocess.run([str(BLENDER), __file__, "--render-take", str(out), "640", "480"],
                        check=True, capture_output=True)  # fmt: skip
         ict_travel = landmark_travel(sorted((out / "frames").glob("frame_*.png")))
-        packed = pack_assets(out / "cc0.npz")  # the CC0 data as it is: the gains divided out
-        with np.load(packed, allow_pickle=False) as z:
-            data = {k: z[k] for k in z.files}
-        names = [str(n) for n in data["shape_names"]]
-        for name, gain in FACE_UNIT_GAINS.items():
-            k = names.index(name)
-            data["deltas"][data["indptr"][k] : data["indptr"][k + 1]] /= gain
-        np.savez_compressed(packed, **data)
+        # the CC0 data as it is: the gains divided out
+        packed = pack_assets(out / "cc0.npz", scale={n: 1 / g for n, g in FACE_UNIT_GAINS.items()})
         take = out / "travel.fctake"
         Take.from_frames(batch).save(take)
         bake_take(take, TAKE_FPS)

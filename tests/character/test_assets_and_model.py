@@ -172,6 +172,25 @@ def test_packed_face_data_loads_as_the_original(model, tmp_path, monkeypatch):
     assert e.value.file == str(bad)
 
 
+def test_a_packed_variant_scales_the_named_shapes_only(model, tmp_path):
+    """``pack_assets(scale=...)``: the named shapes' deltas times their factor, every other
+    shape and the mesh as the character has them; an unknown name writes nothing."""
+    from facecast.character.assets import pack_assets
+    from facecast.errors import FacecastError
+
+    path = pack_assets(tmp_path / "v.npz", scale={"jawOpen": 0.5, "browInnerUp": 3.0})
+    v = load_assets(path)
+    np.testing.assert_array_equal(v.vertices, model.assets.vertices)
+    for name, factor in (("jawOpen", 0.5), ("browInnerUp", 3.0), ("mouthSmileLeft", 1.0)):
+        i, d = model.assets.shape(name)
+        j, e = v.shape(name)
+        np.testing.assert_array_equal(i, j)
+        np.testing.assert_allclose(e, factor * d, rtol=1e-6)
+    with pytest.raises(FacecastError, match="no shape nope"):
+        pack_assets(tmp_path / "bad.npz", scale={"nope": 2.0})
+    assert not (tmp_path / "bad.npz").exists()
+
+
 def test_scene_shape_weights_follow_the_shapes_by_name_with_extra_shapes():
     """With undriven extra shapes (the glb's full set, the --direct render's ARKit 52), every
     driven shape keeps its own weight: the same as in the scene without extras, and 0 for the

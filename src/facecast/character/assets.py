@@ -454,10 +454,40 @@ def _load_packed(file: Path) -> FaceAssets:
     return _assets(data, src, file, {"packed": True, "licences": LICENCES})
 
 
-def pack_assets(output: str | os.PathLike, path: str | os.PathLike | None = None) -> Path:
+def pack_assets(
+    output: str | os.PathLike,
+    path: str | os.PathLike | None = None,
+    *,
+    scale: dict[str, float] | None = None,
+) -> Path:
     """Write the converted face data as one ``.npz`` (CC0) that :func:`load_assets` accepts as
-    ``path`` — what the Blender extension bundles instead of the whole MakeHuman data."""
+    ``path`` — what the Blender extension bundles instead of the whole MakeHuman data.
+
+    ``scale`` multiplies the named shapes' deltas: a variant character for an experiment (the
+    render-variants benchmark's brows, the reference-face tool's CC0 data without
+    :data:`FACE_UNIT_GAINS`).
+
+    Raises
+    ------
+    FacecastError
+        ``scale`` names a shape the character does not have.
+    """
+    import io
+
     from facecast.textfiles import write_atomic
 
     a = load_assets(path)
-    return write_atomic(Path(output), a.cache.read_bytes())
+    raw = a.cache.read_bytes()
+    if scale:
+        unknown = sorted(set(scale) - set(a.shape_names))
+        if unknown:
+            raise FacecastError(f"the character has no shape {', '.join(unknown)}")
+        with np.load(io.BytesIO(raw), allow_pickle=False) as z:
+            data = {k: z[k] for k in z.files}
+        for name, gain in scale.items():
+            k = a.shape_names.index(name)
+            data["deltas"][data["indptr"][k] : data["indptr"][k + 1]] *= np.float32(gain)
+        buf = io.BytesIO()
+        np.savez_compressed(buf, **data)
+        raw = buf.getvalue()
+    return write_atomic(Path(output), raw)
