@@ -6,11 +6,11 @@ mapping, rendered through the face board in several ways and re-tracked by the s
 - Workbench at 320×240 (the judge benchmark's render, the baseline of this run);
 - Workbench at 640×480;
 - Cycles at 320×240 with its default 16 samples (the Principled BSDF skin);
-- Workbench at 320×240 on a character whose brow-raise shapes (``browInnerUp``,
-  ``browOuterUp*``) are scaled by ``BROW_GAIN``: a person's brow raise at the middle of the brow
-  (7.6–9.0 mm at maximal frontalis contraction, Cruz & Cruz 2004; mean 8.3) over the CC0 shapes'
-  5.3 mm there (both raise shapes at 1). The scaled character is a packed asset file written for
-  this run only; facecast's character is not changed.
+- Workbench at 320×240 on the character without the face-unit gains
+  (``facecast.character.assets.FACE_UNIT_GAINS`` undone: the CC0 shapes as their data has them),
+  baked with the same mapping: what the gains do, measured in the same run. The un-gained
+  character is a packed asset file written for this run only; facecast's character is not
+  changed.
 
 Each row: mean r over the moving channels, the emotions recognised of 6 and which were missed,
 the virtual respondent's J, the render's frames/s. About an hour here (Cycles renders 0.3–0.4
@@ -30,29 +30,28 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import missed, readme_args, render_take, require_blender, write_readme_block
 
-#: A person's mean brow raise at mid-brow (8.3 mm) over the CC0 shapes' (5.3 mm).
-BROW_GAIN = 1.57
-BROW_RAISE = ("browInnerUp", "browOuterUpLeft", "browOuterUpRight")
-
-#: (label, engine, size, scaled brows)
+#: (label, engine, size, without the face-unit gains)
 VARIANTS = (
     ("Workbench 320×240 (the judge benchmark's)", "workbench", "320x240", False),
     ("Workbench 640×480", "workbench", "640x480", False),
     ("Cycles 320×240, 16 samples", "cycles", "320x240", False),
-    (f"Workbench 320×240, brow-raise shapes ×{BROW_GAIN}", "workbench", "320x240", True),
+    ("Workbench 320×240, without the face-unit gains", "workbench", "320x240", True),
 )
 
 
-def scaled_brows(out: Path) -> Path:
-    """The character's assets packed with the brow-raise shapes scaled by ``BROW_GAIN``."""
-    from facecast.character.assets import load_assets, pack_assets
+def ungained(out: Path) -> Path:
+    """The character's assets packed with every face-unit gain undone."""
+    from facecast.character.assets import FACE_UNIT_GAINS, load_assets, pack_assets
 
     packed = pack_assets(out.with_name("plain.npz"))
-    pack_assets(out, scale=dict.fromkeys(BROW_RAISE, BROW_GAIN))
-    a, b = load_assets(packed), load_assets(out)  # the scaled file loads and differs as meant
-    i, d = a.shape("browInnerUp")
-    j, e = b.shape("browInnerUp")
-    assert np.array_equal(i, j) and np.allclose(e, BROW_GAIN * d, atol=1e-6)
+    pack_assets(out, scale={n: 1 / g for n, g in FACE_UNIT_GAINS.items()})
+    a, b = load_assets(packed), load_assets(out)  # the file loads and differs as meant
+    for name, gain in FACE_UNIT_GAINS.items():
+        i, d = a.shape(name)
+        j, e = b.shape(name)
+        assert np.array_equal(i, j) and np.allclose(d, gain * e, atol=1e-6), name
+    i, d = a.shape("jawOpen")
+    assert np.array_equal(d, b.shape("jawOpen")[1])  # the shapes without a gain are untouched
     return out
 
 
@@ -67,7 +66,7 @@ def main() -> None:
     rows = {}
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        brows = scaled_brows(tmp / "brows.npz")
+        plain = ungained(tmp / "ungained.npz")
         for name, make in (("demo", six_emotions), ("held-out", held_out)):
             batch, segments = make()
             raw = tmp / f"{name}.fctake"
@@ -75,10 +74,10 @@ def main() -> None:
             Take.from_frames(batch, meta={"labels": labels}).save(raw)
             take = tmp / f"{name}_baked.fctake"
             bake_take(raw, 30.0, DEFAULT_MAPPING, output=take)
-            for k, (label, engine, size, scaled) in enumerate(VARIANTS):
+            for k, (label, engine, size, no_gains) in enumerate(VARIANTS):
                 video = tmp / f"{name}_{k}.mp4"
                 secs = render_take(take, video, size, engine=engine,
-                                   assets=brows if scaled else None)  # fmt: skip
+                                   assets=plain if no_gains else None)  # fmt: skip
                 r = retrack(video, take)
                 rows[name, k] = (r, r.frames / secs)
                 print(f"{name} / {label}: {r.frames / secs:.2f} frames/s, mean r {r.mean_r:.3f}, "
