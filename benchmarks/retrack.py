@@ -12,10 +12,12 @@ held-out one nothing was tuned on (``facecast.demo.performance.held_out``: anoth
 intensity, other timing, tracker noise, a gaze three times as wide) — each baked with the
 ``paper``, ``paper-fit`` and ``auto`` mappings and rendered through the face board, and rendered
 ``--direct`` (the tracker's weights on the shapes, no mapping or rig), all with Workbench at
-320×240 through the bpy 4.5 wheel, then re-tracked: faces detected, mean r over the moving
-channels, the gaze's r (the eyeLook channels; and on the frames where the take's eyes are open,
-blinks left out), emotions recognised of 6, the virtual
-respondent's J against the ideal table, and what the rig costs (mean r rig / direct).
+320×240 through the bpy 4.5 wheel, and the default mapping's bake again at 640×480 (``facecast
+render``'s own size; the demo's is also the render-speed figure), then re-tracked: faces
+detected, mean r over the moving channels, the gaze's r (the eyeLook channels; and on the
+frames where the take's eyes are open, blinks left out), emotions recognised of 6, the virtual
+respondent's J against the ideal table, and what the rig costs (mean r rig / direct, at
+320×240).
 
 Usage: ``python benchmarks/retrack.py [--write-readme]``.
 """
@@ -70,12 +72,15 @@ def speed(video: Path) -> dict:
 
 MAPPINGS = ("paper", "paper-fit", "auto")
 NAMES = {"paper": "`paper`", "paper-fit": "`paper-fit`", "auto": "`auto`", "direct": "`--direct`"}
+BIG = "big"  # the default mapping rendered at 640×480
 
 
-def judge_take(tmp: Path, name: str, batch, segments) -> tuple[dict, dict]:
-    """Bake ``batch`` with every mapping, render each and the direct render at 320×240, and
-    re-track them; returns ({kind: report}, {kind: (take, video)})."""
+def judge_take(tmp: Path, name: str, batch, segments) -> tuple[dict, dict, float]:
+    """Bake ``batch`` with every mapping, render each and the direct render at 320×240 and the
+    default mapping at 640×480, and re-track them; returns ({kind: report}, {kind: (take,
+    video)}, the 640×480 render's frames/s)."""
     from facecast.pipeline import bake_take, retrack
+    from facecast.retarget import DEFAULT_MAPPING
     from facecast.takes import Take
 
     labels = [[s.start, s.end, s.emotion] for s in segments]
@@ -90,6 +95,9 @@ def judge_take(tmp: Path, name: str, batch, segments) -> tuple[dict, dict]:
     for kind, (take, video) in videos.items():
         secs = render_take(take, video, "320x240", direct=kind == "direct")
         print(f"{name}: rendered {kind} at 320x240 in {secs:.0f} s", flush=True)
+    videos[BIG] = (videos[DEFAULT_MAPPING][0], tmp / f"{name}_{DEFAULT_MAPPING}_640.mp4")
+    big_secs = render_take(videos[BIG][0], videos[BIG][1], "640x480")
+    print(f"{name}: rendered {DEFAULT_MAPPING} at 640x480 in {big_secs:.0f} s", flush=True)
     reports = {}
     for kind, (take, video) in videos.items():
         r = reports[kind] = retrack(video, take)
@@ -97,25 +105,22 @@ def judge_take(tmp: Path, name: str, batch, segments) -> tuple[dict, dict]:
               f"{r.gaze_r:.3f} (open {r.gaze_r_open:.3f}), recognised {r.recognised}/6 "
               f"{r.emotions}, J {r.jaccard:.3f}",
               flush=True)  # fmt: skip
-    return reports, videos
+    return reports, videos, reports[BIG].frames / big_secs
 
 
 def main() -> None:
     args = readme_args(__doc__)
     from facecast.demo.performance import held_out, six_emotions
+    from facecast.retarget import DEFAULT_MAPPING
 
     require_blender()
     speeds, results = {}, {}
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         for name, make in (("demo", six_emotions), ("held-out", held_out)):
-            results[name], videos = judge_take(tmp, name, *make())
+            results[name], videos, fps = judge_take(tmp, name, *make())
             if name == "demo":
-                small = videos["paper"][1]
-                big = tmp / "paper640.mp4"
-                secs = render_take(videos["paper"][0], big, "640x480")
-                render_fps = 409 / secs
-                print(f"rendered paper at 640x480 in {secs:.0f} s", flush=True)
+                small, big, render_fps = videos["paper"][1], videos[BIG][1], fps
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})  # one core from here on
         for label, video in (("320×240", small), ("640×480", big)):
             speeds[label] = speed(video)
@@ -135,16 +140,18 @@ def main() -> None:
         )
     lines += [
         "",
-        "| take (Workbench 320×240) | driven by | faces detected | mean r (channels) | gaze r "
-        "(eyeLook) | gaze r, eyes open | emotions recognised of 6 | virtual respondent J | "
-        "mean r rig / direct |",
+        "| take (Workbench, 320×240 unless named) | driven by | faces detected | mean r "
+        "(channels) | gaze r (eyeLook) | gaze r, eyes open | emotions recognised of 6 | "
+        "virtual respondent J | mean r rig / direct |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for take, rows in results.items():
         for kind, r in rows.items():
-            cost = "—" if kind == "direct" else f"{r.mean_r / rows['direct'].mean_r:.2f}×"
+            cost = "—" if kind in ("direct", BIG) else f"{r.mean_r / rows['direct'].mean_r:.2f}×"
+            label = f"{take}, 640×480" if kind == BIG else take
+            driven = NAMES[DEFAULT_MAPPING if kind == BIG else kind]
             lines.append(
-                f"| {take} | {NAMES[kind]} | {r.detected:.2f} | {r.mean_r:.3f} "
+                f"| {label} | {driven} | {r.detected:.2f} | {r.mean_r:.3f} "
                 f"({len(r.channels)}) | {r.gaze_r:.3f} | {r.gaze_r_open:.3f} | {r.recognised} "
                 f"(missed: {missed(r)}) | {r.jaccard:.3f} | {cost} |"
             )
@@ -152,8 +159,9 @@ def main() -> None:
         blind = sorted(c for c, v in rows["direct"].channels.items() if v["r"] < 0.3)
         lines += ["", f"{take}: channels the tracker does not follow even on the direct render "
                   f"(r < 0.3): {', '.join(blind) or 'none'}."]  # fmt: skip
-    lines += ["", f"Workbench at 640×480 through `facecast render`, start-up and encoding "
-              f"included: {render_fps:.1f} frames/s (target ≥ 2)."]  # fmt: skip
+    lines += ["", f"Workbench at 640×480 through `facecast render` (the demo, "
+              f"`{DEFAULT_MAPPING}`), start-up and encoding included: {render_fps:.1f} frames/s "
+              f"(target ≥ 2)."]  # fmt: skip
     print("\n".join(lines))
     print(json.dumps({k: v for k, v in speeds.items()}))
     if args.write_readme:
