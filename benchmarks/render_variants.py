@@ -66,7 +66,7 @@ def main() -> None:
     rows = {}
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        plain = ungained(tmp / "ungained.npz")
+        no_gain_assets = ungained(tmp / "ungained.npz")
         for name, make in (("demo", six_emotions), ("held-out", held_out)):
             batch, segments = make()
             raw = tmp / f"{name}.fctake"
@@ -77,7 +77,7 @@ def main() -> None:
             for k, (label, engine, size, no_gains) in enumerate(VARIANTS):
                 video = tmp / f"{name}_{k}.mp4"
                 secs = render_take(take, video, size, engine=engine,
-                                   assets=plain if no_gains else None)  # fmt: skip
+                                   assets=no_gain_assets if no_gains else None)  # fmt: skip
                 r = retrack(video, take)
                 rows[name, k] = (r, r.frames / secs)
                 print(f"{name} / {label}: {r.frames / secs:.2f} frames/s, mean r {r.mean_r:.3f}, "

@@ -464,7 +464,7 @@ def pack_assets(
     ``path`` — what the Blender extension bundles instead of the whole MakeHuman data.
 
     ``scale`` multiplies the named shapes' deltas: a variant character for an experiment (the
-    render-variants benchmark's brows, the reference-face tool's CC0 data without
+    render-variants benchmark's character and the reference-face tool's CC0 data, both without
     :data:`FACE_UNIT_GAINS`).
 
     Raises
