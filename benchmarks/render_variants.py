@@ -44,7 +44,7 @@ def ungained(out: Path) -> Path:
     from facecast.character.assets import FACE_UNIT_GAINS, load_assets, pack_assets
 
     packed = pack_assets(out.with_name("plain.npz"))
-    pack_assets(out, scale={n: 1 / g for n, g in FACE_UNIT_GAINS.items()})
+    pack_assets(out, gains=False)
     a, b = load_assets(packed), load_assets(out)  # the file loads and differs as meant
     for name, gain in FACE_UNIT_GAINS.items():
         i, d = a.shape(name)

@@ -472,7 +472,7 @@ def travel(ict: Path, keep: Path | None) -> None:
                        check=True, capture_output=True)  # fmt: skip
         ict_travel = landmark_travel(sorted((out / "frames").glob("frame_*.png")))
         # the CC0 data as it is: the gains divided out
-        packed = pack_assets(out / "cc0.npz", scale={n: 1 / g for n, g in FACE_UNIT_GAINS.items()})
+        packed = pack_assets(out / "cc0.npz", gains=False)
         take = out / "travel.fctake"
         Take.from_frames(batch).save(take)
         bake_take(take, TAKE_FPS)

@@ -191,6 +191,21 @@ def test_a_packed_variant_scales_the_named_shapes_only(model, tmp_path):
     assert not (tmp_path / "bad.npz").exists()
 
 
+def test_a_packed_variant_without_the_gains_has_the_cc0_shapes(model, tmp_path):
+    """``pack_assets(gains=False)``: every gained shape as the CC0 target file has it, the
+    others as the character has them."""
+    from facecast.character.assets import pack_assets
+
+    src = find_assets()
+    v = load_assets(pack_assets(tmp_path / "plain.npz", gains=False))
+    for name in ("mouthUpperUpLeft", "browOuterUpRight", "mouthShrugLower"):
+        idx, delta = _read_target(src.faceunits_dir / f"{name}.target")
+        got_idx, got = v.shape(name)
+        np.testing.assert_array_equal(got_idx, idx)
+        np.testing.assert_allclose(got, to_blender(delta), rtol=1e-5, atol=1e-7)
+    np.testing.assert_array_equal(v.shape("jawOpen")[1], model.assets.shape("jawOpen")[1])
+
+
 def test_scene_shape_weights_follow_the_shapes_by_name_with_extra_shapes():
     """With undriven extra shapes (the glb's full set, the --direct render's ARKit 52), every
     driven shape keeps its own weight: the same as in the scene without extras, and 0 for the

@@ -459,13 +459,14 @@ def pack_assets(
     path: str | os.PathLike | None = None,
     *,
     scale: dict[str, float] | None = None,
+    gains: bool = True,
 ) -> Path:
     """Write the converted face data as one ``.npz`` (CC0) that :func:`load_assets` accepts as
     ``path`` — what the Blender extension bundles instead of the whole MakeHuman data.
 
-    ``scale`` multiplies the named shapes' deltas: a variant character for an experiment (the
-    render-variants benchmark's character and the reference-face tool's CC0 data, both without
-    :data:`FACE_UNIT_GAINS`).
+    ``scale`` multiplies the named shapes' deltas: a variant character for an experiment.
+    ``gains=False`` divides :data:`FACE_UNIT_GAINS` out (the CC0 shapes as their data has them:
+    the render-variants benchmark's last row, the reference-face tool's ``--travel``).
 
     Raises
     ------
@@ -478,6 +479,10 @@ def pack_assets(
 
     a = load_assets(path)
     raw = a.cache.read_bytes()
+    scale = dict(scale or {})
+    if not gains:
+        for name, gain in FACE_UNIT_GAINS.items():
+            scale[name] = scale.get(name, 1.0) / gain
     if scale:
         unknown = sorted(set(scale) - set(a.shape_names))
         if unknown:
