@@ -7,7 +7,8 @@ extension (``keyframe_points.add`` + ``foreach_set``). Baseline: the same channe
 (its cost per key grows with the curve's length, so the 10-minute figure extrapolated from it is a
 lower bound), next to the bulk path on the same minute. Render: frames/s at 640×480 of the
 character with a take, for Workbench, EEVEE and Cycles (16 samples, CPU), the first frame
-(shader compilation) not timed.
+(shader compilation) not timed; and Workbench's frame time with each kind of cavity shading,
+alternating in one process (``blender_cavity.py``), as a ratio to world-space cavity.
 
 Both sides are checked: the bulk action evaluates to the values it was given (20 frames, 10
 channels) and equals the keyframe_insert action at 30 frames of every channel; each is timed once
@@ -31,6 +32,7 @@ from common import ROOT, write_readme_block
 
 VERSIONS = {"4.5": ROOT / ".venv-blender/bin/python", "5.0": ROOT / ".venv-blender5/bin/python"}
 BULK = ROOT / "tests/blender/blender_bulk.py"
+CAVITY = Path(__file__).resolve().parent / "blender_cavity.py"
 
 
 def bulk(python: Path, minutes: float, insert_frames: int) -> dict:
@@ -55,10 +57,21 @@ def render_speed(python: Path, take: Path, engine: str, frames: int) -> float:
     return r["render_frames"] / r["render_s"]
 
 
+def cavity_speed(python: Path, take: Path, rounds: int) -> dict:
+    """Workbench's frame time per cavity kind, alternating in one process (blender_cavity.py)."""
+    payload = json.dumps({"take": str(take), "rounds": rounds})
+    proc = subprocess.run([str(python), str(CAVITY)], input=payload, capture_output=True, text=True)
+    last = proc.stdout.strip().splitlines()[-1] if proc.stdout.strip() else proc.stderr[-500:]
+    if proc.returncode != 0 or not last.startswith("{"):
+        raise SystemExit(f"cavity render failed: {last}")
+    return json.loads(last)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--write-readme", action="store_true")
     ap.add_argument("--render-frames", type=int, default=10)
+    ap.add_argument("--cavity-rounds", type=int, default=4)
     args = ap.parse_args()
     from facecast.demo.performance import six_emotions
     from facecast.pipeline import bake_take
@@ -69,7 +82,7 @@ def main() -> None:
         "| bulk, same minute | ratio, same minute | ratio, 10 min (lower bound) |",
         "|---|---|---|---|---|---|",
     ]
-    renders = []
+    renders, cavity = [], {}
     with tempfile.TemporaryDirectory() as tmp:
         take = Path(tmp) / "demo.fctake"
         Take.from_frames(six_emotions()[0]).save(take)
@@ -98,6 +111,7 @@ def main() -> None:
                 n = args.render_frames if engine == "workbench" else max(2, args.render_frames // 5)
                 row.append(f"{render_speed(python, take, engine, n):.2f}")
             renders.append(row)
+            cavity[version] = cavity_speed(python, take, args.cavity_rounds)
     lines += [
         "",
         "Render speed at 640×480 (frames/s, the character with the demo take, CPU, 2 cores; "
@@ -107,6 +121,19 @@ def main() -> None:
         "|---|---|---|---|",
     ]
     lines += [f"| {' | '.join(r)} |" for r in renders]
+    lines += [
+        "",
+        "Workbench's cavity shading at 640×480, seconds per frame (median of "
+        f"{args.cavity_rounds} alternating rounds of 6 frames) and the time against world-space "
+        "cavity in the same round; `render` uses screen-space (`render.CAVITY`):",
+        "",
+        "| Blender | world-space | screen-space | off |",
+        "|---|---|---|---|",
+    ]
+    for version, c in cavity.items():
+        kinds = ("WORLD", "SCREEN", "OFF")
+        cells = [f"{c[k]['s_per_frame']:.3f} s ({c[k]['ratio']:.2f})" for k in kinds]
+        lines.append(f"| {version} | {' | '.join(cells)} |")
     print("\n".join(lines))
     if args.write_readme:
         write_readme_block("blender", lines)

@@ -60,6 +60,12 @@ LIGHTS = (  # with the grey world's light, the skin renders at its painted tone 
 #: rendered nearly black). The face's outer surfaces turn away from it, so it lights only the
 #: inside of the mouth, the teeth and the inner lips.
 MOUTH_LIGHT = ("facecast_mouth", 0.012, 0.005)
+#: Workbench's cavity shading: screen-space curvature with the creases (valleys) darkened 1.5×
+#: and the ridges not lit, so the lids, the lip line, the nostrils and the brows' edges are drawn.
+#: Beside world-space cavity the judge reads fear as fear on the demo and held-out takes and
+#: follows the eyes closer, for a little mean r (README, "The judge"), and a frame renders in
+#: about 0.85 of the time (``benchmarks/blender.py``).
+CAVITY = ("SCREEN", 0.0, 1.5)  # kind, ridge factor, valley factor
 
 
 def _face_box(body) -> tuple[float, float, float]:
@@ -130,8 +136,8 @@ def _mouth_light(scene, body) -> None:
 def frame_face(scene, body=None) -> None:
     """A portrait camera on the face (eye level, the head filling the frame), key, fill and rim
     area lights, the mouth light (:data:`MOUTH_LIGHT`), and a neutral grey background;
-    Workbench shows the painted colours with studio light and cavity shading. Calling it again
-    re-frames (the objects are reused)."""
+    Workbench shows the painted colours with studio light and :data:`CAVITY` shading. Calling
+    it again re-frames (the objects are reused)."""
     from mathutils import Vector
 
     body = body or _tagged("body")
@@ -158,7 +164,7 @@ def frame_face(scene, body=None) -> None:
     shading.light = "STUDIO"
     shading.color_type = "VERTEX"  # Workbench shows the painted colours
     shading.show_cavity = True
-    shading.cavity_type = "WORLD"
+    shading.cavity_type, shading.curvature_ridge_factor, shading.curvature_valley_factor = CAVITY
 
 
 def set_samples(scene, engine: str, samples: int | None) -> None:
