@@ -42,32 +42,46 @@ def main() -> None:
     env = {**os.environ, "DISPLAY": display}
     try:
         time.sleep(1.0)
-        with tempfile.TemporaryDirectory() as tmp:
-            shot = Path(tmp) / "screen.png"
-            log = Path(tmp) / "blender.log"
-            script = ROOT / "tools" / "blender_gui" / "panel_scene.py"
-            with log.open("w") as fh:
-                proc = subprocess.Popen(
-                    ["blender", "--factory-startup", "--python", str(script), "--",
-                     site, str(shot), str(Path(args.take).resolve()), "6"],
-                    stdout=fh, stderr=subprocess.STDOUT, env=env,
-                )  # fmt: skip
-            deadline = time.time() + 60
-            while "READY" not in log.read_text() and time.time() < deadline:
-                time.sleep(0.2)
-            time.sleep(0.5)
-            # the sidebar's tabs: "facecast" is the fourth, below Item, Tool and View
-            subprocess.run(["xdotool", "mousemove", "1143", "250", "click", "1"], env=env)
-            proc.wait(timeout=60)
-            if not shot.exists():
-                sys.exit(f"no screenshot; Blender said:\n{log.read_text()[-2000:]}")
-            from PIL import Image
-
-            im = Image.open(shot)
-            im.crop((CROP_X0, 85, 1150, 1560)).save(args.out, optimize=True)
+        # Debian's Blender 3.4 now and then crashes while the live preview's sender thread runs
+        # (seen once in two runs on 2026-12-21): one more try before giving up
+        for attempt in (1, 2):
+            said = _shoot(site, args.take, args.out, env)
+            if said is None:
+                break
+            if attempt == 2:
+                sys.exit(f"no screenshot; Blender said:\n{said}")
+            print("Blender crashed before the screenshot; trying once more", file=sys.stderr)
     finally:
         xvfb.terminate()
     print(f"{args.out.relative_to(ROOT)}", file=sys.stderr)
+
+
+def _shoot(site: str, take: str, out: Path, env: dict) -> str | None:
+    """One GUI Blender run: the sidebar cropped into ``out``; None, or what Blender said when it
+    wrote no screenshot."""
+    with tempfile.TemporaryDirectory() as tmp:
+        shot = Path(tmp) / "screen.png"
+        log = Path(tmp) / "blender.log"
+        script = ROOT / "tools" / "blender_gui" / "panel_scene.py"
+        with log.open("w") as fh:
+            proc = subprocess.Popen(
+                ["blender", "--factory-startup", "--python", str(script), "--",
+                 site, str(shot), str(Path(take).resolve()), "6"],
+                stdout=fh, stderr=subprocess.STDOUT, env=env,
+            )  # fmt: skip
+        deadline = time.time() + 60
+        while "READY" not in log.read_text() and time.time() < deadline and proc.poll() is None:
+            time.sleep(0.2)
+        time.sleep(0.5)
+        # the sidebar's tabs: "facecast" is the fourth, below Item, Tool and View
+        subprocess.run(["xdotool", "mousemove", "1143", "250", "click", "1"], env=env)
+        proc.wait(timeout=60)
+        if not shot.exists():
+            return log.read_text()[-2000:]
+        from PIL import Image
+
+        Image.open(shot).crop((CROP_X0, 85, 1150, 1560)).save(out, optimize=True)
+    return None
 
 
 if __name__ == "__main__":
