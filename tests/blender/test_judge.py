@@ -99,7 +99,8 @@ def _retrack(video, take, *extra):
 # 0.79 (0.86), 4 of 6 (anger as happiness, as on the direct demo render; fear as sadness),
 # J 0.58. On the demo and held-out takes at 8 samples the same change reads 6 of 6 through the
 # board where world-space cavity read 5 (README).
-# Issue 12 asks for 6 of 6 and mean r ≥ 0.75 from the default mapping: not reached (README).
+# Issue 12 asks for 6 of 6 and mean r ≥ 0.75 from the default mapping: this six-emotion take
+# reads 5 of 6, the held-out kind below reads 6 of 6 (asserted there); mean r not reached.
 # (The grey character before painted eyes, brows, lips, lashes and teeth: rig 0.51, 4 of 6,
 # J 0.59; direct 0.42, 3 of 6, J 0.55.)
 MEASURED = {
@@ -200,10 +201,14 @@ def held_out_take(tmp_path_factory):
 
 
 @pytest.mark.xdist_group("judge-held")  # its own render: free to run beside the others
-def test_the_eyes_follow_a_wide_gaze_among_the_emotions(held_out_take):
-    """Issue 12's gaze line on a take with emotions, blinks and a wide gaze: with the eyes open
+def test_a_held_out_take_reads_all_six_and_its_eyes_follow(held_out_take):
+    """Issue 12 on a take of the held-out kind (emotions at 80 %, another order, blinks and a
+    wide gaze): the default mapping recognises all 6 of the 6 apexes, and with the eyes open
     the eyeLook channels follow with r ≥ 0.7 (the default 8 samples). Over every frame the
     blinks, read as looks down, pull the vertical channels down (README, "The judge").
+    Recognition measured 2026-12-21 with the creases drawn: 6 of 6, mean r 0.590, fear's apex
+    nearer fear than sadness by a cosine of 0.034 (0.252, 0.218), the others by 0.079 or more
+    (world-space cavity: 5 of 6, fear read as surprise).
     Measured 2026-12-20: gaze_r_open 0.82 (vertical channels 0.67–0.73, horizontal 0.93–0.95),
     gaze r 0.67; with the noise seeded 8 and 9 instead of 7: 0.79 and 0.85 open, 0.66 and 0.68.
     2026-12-21 with the creases drawn (render.CAVITY): 0.73 open, 0.63 (world-space: 0.76,
@@ -219,6 +224,8 @@ def test_the_eyes_follow_a_wide_gaze_among_the_emotions(held_out_take):
     d = _retrack(video, held_out_take)
     looks = {k: v for k, v in d["channels"].items() if k.startswith("eyeLook")}
     assert len(looks) == 8 and d["detected"] == 1.0
+    assert d["recognised"] == 6 and d["labelled"] == 6, d["emotions"]
+    assert d["mean_r"] >= 0.55
     assert d["gaze_r_open"] >= 0.7, looks
     assert d["gaze_r_open"] > d["gaze_r"]  # the blinks cost the whole-take figure
 
