@@ -136,8 +136,10 @@ def _mouth_light(scene, body) -> None:
 def frame_face(scene, body=None) -> None:
     """A portrait camera on the face (eye level, the head filling the frame), key, fill and rim
     area lights, the mouth light (:data:`MOUTH_LIGHT`), and a neutral grey background;
-    Workbench shows the painted colours with studio light and :data:`CAVITY` shading. Calling
-    it again re-frames (the objects are reused)."""
+    Workbench shows the painted colours with studio light and :data:`CAVITY` shading, in the
+    render and in the Solid mode of every 3D viewport (the animator's view of the `.blend` and
+    the extension's scene, where Blender's default shows one flat material colour). Calling it
+    again re-frames (the objects are reused)."""
     from mathutils import Vector
 
     body = body or _tagged("body")
@@ -160,11 +162,20 @@ def frame_face(scene, body=None) -> None:
     if scene.world is None:
         scene.world = bpy.data.worlds.new("facecast")
     scene.world.color = (0.18, 0.18, 0.18)
-    shading = scene.display.shading
-    shading.light = "STUDIO"
-    shading.color_type = "VERTEX"  # Workbench shows the painted colours
-    shading.show_cavity = True
-    shading.cavity_type, shading.curvature_ridge_factor, shading.curvature_valley_factor = CAVITY
+    scene.display.shading.light = "STUDIO"
+    viewports = [
+        space.shading
+        for screen in bpy.data.screens
+        for area in screen.areas
+        for space in area.spaces
+        if space.type == "VIEW_3D"
+    ]
+    kind, ridge, valley = CAVITY
+    for shading in (scene.display.shading, *viewports):
+        shading.color_type = "VERTEX"  # Workbench shows the painted colours
+        shading.show_cavity = True
+        shading.cavity_type = kind
+        shading.curvature_ridge_factor, shading.curvature_valley_factor = ridge, valley
 
 
 def set_samples(scene, engine: str, samples: int | None) -> None:
