@@ -35,36 +35,30 @@ BULK = ROOT / "tests/blender/blender_bulk.py"
 CAVITY = Path(__file__).resolve().parent / "blender_cavity.py"
 
 
+def _run_json(argv: list[str], payload: dict, what: str) -> dict:
+    """Run a bpy script with ``payload`` as JSON on stdin; its last stdout line, parsed."""
+    proc = subprocess.run(argv, input=json.dumps(payload), capture_output=True, text=True)
+    last = proc.stdout.strip().splitlines()[-1] if proc.stdout.strip() else proc.stderr[-2000:]
+    if proc.returncode != 0 or not last.startswith("{"):
+        raise SystemExit(f"{what} failed: {last}")
+    return json.loads(last)
+
+
 def bulk(python: Path, minutes: float, insert_frames: int) -> dict:
-    payload = json.dumps({"minutes": minutes, "fps": 60, "insert_frames": insert_frames})
-    proc = subprocess.run([str(python), str(BULK)], input=payload, capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise SystemExit(proc.stderr[-2000:])
-    return json.loads(proc.stdout.strip().splitlines()[-1])
+    job = {"minutes": minutes, "fps": 60, "insert_frames": insert_frames}
+    return _run_json([str(python), str(BULK)], job, "bulk keying")
 
 
 def render_speed(python: Path, take: Path, engine: str, frames: int) -> float:
     job = {"take": str(take), "frames_only": frames, "engine": engine, "size": [640, 480]}
-    proc = subprocess.run(
-        [str(python), "-m", "facecast_blender.headless"],
-        input=json.dumps(job), capture_output=True, text=True,
-    )  # fmt: skip
-    last = proc.stdout.strip().splitlines()[-1] if proc.stdout.strip() else proc.stderr[-500:]
-    if not last.startswith("{"):
-        raise SystemExit(f"render {engine} failed: {last}")
-    r = json.loads(last)
+    r = _run_json([str(python), "-m", "facecast_blender.headless"], job, f"render {engine}")
     assert r["render_frames"] == frames, r  # every frame asked was rendered
     return r["render_frames"] / r["render_s"]
 
 
 def cavity_speed(python: Path, take: Path, rounds: int) -> dict:
     """Workbench's frame time per cavity kind, alternating in one process (blender_cavity.py)."""
-    payload = json.dumps({"take": str(take), "rounds": rounds})
-    proc = subprocess.run([str(python), str(CAVITY)], input=payload, capture_output=True, text=True)
-    last = proc.stdout.strip().splitlines()[-1] if proc.stdout.strip() else proc.stderr[-500:]
-    if proc.returncode != 0 or not last.startswith("{"):
-        raise SystemExit(f"cavity render failed: {last}")
-    return json.loads(last)
+    return _run_json([str(python), str(CAVITY)], {"take": str(take), "rounds": rounds}, "cavity")
 
 
 def main() -> None:

@@ -29,8 +29,7 @@ def main() -> None:
     render.set_engine(scene, "workbench")
     render.set_samples(scene, "workbench", None)
     scene.render.resolution_x, scene.render.resolution_y = 640, 480
-    shading = scene.display.shading
-    _, shading.curvature_ridge_factor, shading.curvature_valley_factor = render.CAVITY
+    shading = scene.display.shading  # frame_face set render.CAVITY's factors
     first = scene.frame_start + 30
     bpy.ops.render.render(write_still=False)  # start-up, not timed
     times = {k: [] for k in KINDS}
