@@ -97,7 +97,19 @@ class FACECAST_OT_build_character(_CoreOperator, bpy.types.Operator):
         from . import render
 
         render.frame_face(context.scene, body)  # the portrait camera and lights of `render`
+        _fit_camera_frames(context)
         self.report({"INFO"}, f"{len(desc.shapes)} shape keys, {len(desc.bones)} bones")
+
+
+def _fit_camera_frames(context) -> None:
+    """Fit the portrait camera's frame to each 3D view of the open window (frame_face has turned
+    them to look through it); nothing when Blender runs without a window."""
+    screen = context.window.screen if context.window else None
+    for area in screen.areas if screen else ():
+        region = next((r for r in area.regions if r.type == "WINDOW"), None)
+        if area.type == "VIEW_3D" and region is not None:
+            with context.temp_override(area=area, region=region):
+                bpy.ops.view3d.view_center_camera()
 
 
 class FACECAST_OT_attach_board(_CoreOperator, bpy.types.Operator):

@@ -138,8 +138,8 @@ def frame_face(scene, body=None) -> None:
     area lights, the mouth light (:data:`MOUTH_LIGHT`), and a neutral grey background;
     Workbench shows the painted colours with studio light and :data:`CAVITY` shading, in the
     render and in the Solid mode of every 3D viewport (the animator's view of the `.blend` and
-    the extension's scene, where Blender's default shows one flat material colour). Calling it
-    again re-frames (the objects are reused)."""
+    the extension's scene, where Blender's default shows one flat material colour), each looking
+    through the portrait camera. Calling it again re-frames (the objects are reused)."""
     from mathutils import Vector
 
     body = body or _tagged("body")
@@ -163,15 +163,18 @@ def frame_face(scene, body=None) -> None:
         scene.world = bpy.data.worlds.new("facecast")
     scene.world.color = (0.18, 0.18, 0.18)
     scene.display.shading.light = "STUDIO"
-    viewports = [
-        space.shading
+    views = [
+        space
         for screen in bpy.data.screens
         for area in screen.areas
         for space in area.spaces
         if space.type == "VIEW_3D"
     ]
+    for space in views:  # the animator sees the face as rendered, through the portrait camera
+        if space.region_3d is not None:
+            space.region_3d.view_perspective = "CAMERA"
     kind, ridge, valley = CAVITY
-    for shading in (scene.display.shading, *viewports):
+    for shading in (scene.display.shading, *(space.shading for space in views)):
         shading.color_type = "VERTEX"  # Workbench shows the painted colours
         shading.show_cavity = True
         shading.cavity_type = kind

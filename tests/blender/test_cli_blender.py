@@ -299,7 +299,7 @@ def test_portrait_camera_and_three_lights(blender, short_take, tmp_path):
     """The camera frames the head (crown near the top edge, the eyes a little above the middle)
     and the scene has key, fill and rim lights, the mouth light, a neutral grey background,
     and Workbench's screen-space cavity drawing the creases darker (the judge's setting), in
-    the render and in every 3D viewport of the file."""
+    the render and in every 3D viewport of the file, each looking through the camera."""
     out = _blend(blender, short_take, tmp_path / "frame.blend")
     code = (
         "import bpy, json, sys\n"
@@ -308,7 +308,8 @@ def test_portrait_camera_and_three_lights(blender, short_take, tmp_path):
         "bpy.ops.wm.open_mainfile(filepath=sys.argv[1], load_ui=True); sc = bpy.context.scene\n"
         "sh = sc.display.shading; ob = {o.get('facecast'): o for o in bpy.data.objects}\n"
         "views = sorted({(v.shading.color_type, v.shading.show_cavity, v.shading.cavity_type,"
-        " v.shading.curvature_ridge_factor, v.shading.curvature_valley_factor)"
+        " v.shading.curvature_ridge_factor, v.shading.curvature_valley_factor,"
+        " v.region_3d.view_perspective)"
         " for s in bpy.data.screens for a in s.areas for v in a.spaces if v.type == 'VIEW_3D'})\n"
         "body = ob['body']; top = max((body.matrix_world @ v.co for v in body.data.vertices),"
         " key=lambda p: p.z)\n"
@@ -324,8 +325,9 @@ def test_portrait_camera_and_three_lights(blender, short_take, tmp_path):
     info = run_code(blender.python, code, out)
     assert info["cavity"] == [True, "SCREEN", 0.0, 1.5]
     # the animator's viewports (the file's own screens) show the same in Solid mode, where
-    # Blender's default is one flat material colour and no cavity
-    assert info["views"] == [["VERTEX", True, "SCREEN", 0.0, 1.5]]
+    # Blender's default is one flat material colour and no cavity, and look through the portrait
+    # camera (Blender's default: a perspective view of the whole figure from afar)
+    assert info["views"] == [["VERTEX", True, "SCREEN", 0.0, 1.5, "CAMERA"]]
     assert 0.9 <= info["top"] <= 1.0  # the crown just inside the top edge
     for x, y in info["eyes"]:
         assert 0.3 < x < 0.7 and 0.5 < y < 0.7
