@@ -72,6 +72,37 @@ def test_short_face_units_are_raised_to_the_scanned_faces_travel(model):
     assert not {n for n in FACE_UNIT_GAINS if n.startswith(("jaw", "noseSneer", "eye"))}
 
 
+def test_the_lip_press_has_the_smile_taken_out(model):
+    """FACE_UNIT_WITHOUT: the CC0 press, read from its target file, is mostly a smile (cosine
+    0.82 with the smile's file); the character's press is the file's less its least-squares
+    multiple of the smile (about 0.41), so it no longer widens the mouth like one, and still
+    moves the lips by millimetres."""
+    from facecast.character.assets import FACE_UNIT_WITHOUT
+
+    src = find_assets()
+    assert FACE_UNIT_WITHOUT == {"mouthPressLeft": "mouthSmileLeft",
+                                 "mouthPressRight": "mouthSmileRight"}  # fmt: skip
+    for side in ("Left", "Right"):
+        dense = {}
+        for name in (f"mouthPress{side}", f"mouthSmile{side}"):
+            idx, delta = _read_target(src.faceunits_dir / f"{name}.target")
+            dense[name] = np.zeros((len(model.assets.vertices), 3))
+            dense[name][idx] = to_blender(delta)
+        press, smile = dense[f"mouthPress{side}"].ravel(), dense[f"mouthSmile{side}"].ravel()
+        cos = press @ smile / np.linalg.norm(press) / np.linalg.norm(smile)
+        assert cos == pytest.approx(0.82, abs=0.01)
+        alpha = press @ smile / (smile @ smile)
+        assert alpha == pytest.approx(0.41, abs=0.01)
+        expect = (press - alpha * smile).reshape(-1, 3)
+        got_idx, got = model.assets.shape(f"mouthPress{side}")
+        np.testing.assert_array_equal(got_idx, np.flatnonzero(np.abs(expect).max(axis=1) > 0))
+        np.testing.assert_allclose(got, expect[got_idx], atol=1e-7)
+        kept = np.zeros_like(expect)
+        kept[got_idx] = got
+        assert abs(kept.ravel() @ smile) / np.linalg.norm(kept) / np.linalg.norm(smile) < 1e-3
+        assert 0.004 < np.linalg.norm(kept, axis=1).max() < 0.008  # metres: 5 mm of the 8
+
+
 def test_drivers_follow_the_mhx_formula_and_clamp(model):
     rig = load_rig("mhx-panel")
     dm = DriverMatrix.build(rig, model.shape_names)

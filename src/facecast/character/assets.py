@@ -27,6 +27,7 @@ __all__ = [
     "ANNY_VERSION",
     "ARKIT_UNITS",
     "FACE_UNIT_GAINS",
+    "FACE_UNIT_WITHOUT",
     "INSTALL_HINT",
     "AssetSource",
     "FaceAssets",
@@ -38,7 +39,7 @@ __all__ = [
 
 ANNY_VERSION = "0.6.2"
 INSTALL_HINT = f"pip install --no-deps anny=={ANNY_VERSION}"
-CACHE_VERSION = 4  # 4: FACE_UNIT_GAINS
+CACHE_VERSION = 5  # 4: FACE_UNIT_GAINS; 5: FACE_UNIT_WITHOUT
 #: MakeHuman's default human mixes the three expression-unit variants equally.
 DEFAULT_ETHNIC = {"caucasian": 1 / 3, "african": 1 / 3, "asian": 1 / 3}
 LICENCES = {
@@ -66,6 +67,13 @@ FACE_UNIT_GAINS = {
     "mouthStretchLeft": 1.32, "mouthStretchRight": 1.32,
     "mouthUpperUpLeft": 1.9, "mouthUpperUpRight": 1.9,
 }  # fmt: skip
+#: Face units with another unit's part taken out (its projection over the vertices, the
+#: least-squares multiple): the CC0 lip press is four-fifths a smile (offsets' cosine with the
+#: same side's ``mouthSmile`` 0.82: the corner 6 mm out and 5 mm up, where ARKit's press pushes
+#: the lower lip up against the upper) and read so, MediaPipe's smile rising 0.5 at its apex, so
+#: the directly driven anger read as happiness. What is left presses the lips and barely widens
+#: the mouth (docs/character.md).
+FACE_UNIT_WITHOUT = {"mouthPressLeft": "mouthSmileLeft", "mouthPressRight": "mouthSmileRight"}
 
 
 class AssetsMissing(FacecastError):
@@ -188,6 +196,17 @@ def _read_target(path: Path) -> tuple[np.ndarray, np.ndarray]:
     return parse_target(raw.decode("utf-8"))
 
 
+def _without(idx: np.ndarray, delta: np.ndarray, idx_b: np.ndarray, delta_b: np.ndarray):
+    """Shape (idx, delta) less its projection on shape (idx_b, delta_b), over the vertices
+    either moves: the indices (sorted, those still moved) and the offsets."""
+    union = np.union1d(idx, idx_b)
+    a, b = (np.zeros((len(union), 3), np.float64) for _ in range(2))
+    a[np.searchsorted(union, idx)], b[np.searchsorted(union, idx_b)] = delta, delta_b
+    left = a - (a.ravel() @ b.ravel()) / (b.ravel() @ b.ravel()) * b
+    moved = np.abs(left).max(axis=1) > 0
+    return union[moved].astype(idx.dtype), left[moved].astype(np.float32)
+
+
 def to_blender(v: np.ndarray) -> np.ndarray:
     """MakeHuman (dm, Y up, +Z front) → metres, Z up, facing −Y: ``0.1 · (x, −z, y)``."""
     v = np.asarray(v, dtype=np.float64)
@@ -223,8 +242,8 @@ def cache_dir() -> Path:
 
 
 def _key(src: AssetSource, ethnic: dict[str, float]) -> str:
-    # the gains are part of the key: a changed table rebuilds the cache
-    gains = sorted(FACE_UNIT_GAINS.items())
+    # the gains and projections are part of the key: a changed table rebuilds the cache
+    gains = sorted(FACE_UNIT_GAINS.items()), sorted(FACE_UNIT_WITHOUT.items())
     h = hashlib.sha256(f"v{CACHE_VERSION}|{sorted(ethnic.items())}|{gains}".encode())
     for p in src.files():
         st = p.stat()
@@ -300,6 +319,10 @@ def _build(src: AssetSource, ethnic: dict[str, float]) -> dict[str, np.ndarray]:
         kinds.append("face-unit")
         idx_list.append(i)
         delta_list.append(to_blender(d) * np.float32(FACE_UNIT_GAINS.get(name, 1.0)))
+    for name, other in FACE_UNIT_WITHOUT.items():
+        a, b = names.index(name), names.index(other)
+        idx_list[a], delta_list[a] = _without(idx_list[a], delta_list[a], idx_list[b],
+                                              delta_list[b])  # fmt: skip
     variants = {k: w for k, w in ethnic.items() if w > 0}
     unit_names = sorted(
         re.sub(r"\.target(\.gz)?$", "", p.name)
@@ -465,8 +488,9 @@ def pack_assets(
     ``path`` — what the Blender extension bundles instead of the whole MakeHuman data.
 
     ``scale`` multiplies the named shapes' deltas: a variant character for an experiment.
-    ``gains=False`` divides :data:`FACE_UNIT_GAINS` out (the CC0 shapes as their data has them:
-    the render-variants benchmark's last row, the reference-face tool's ``--travel``).
+    ``gains=False`` divides :data:`FACE_UNIT_GAINS` out (the CC0 shapes as their data has them,
+    but the press still without its smile, :data:`FACE_UNIT_WITHOUT`: the render-variants
+    benchmark's last row, the reference-face tool's ``--travel``).
 
     Raises
     ------
