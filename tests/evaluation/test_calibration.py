@@ -243,3 +243,9 @@ def test_the_reference_face_tool_gives_a_gain_where_the_character_falls_short():
                 "browDownLeft": 1.12, "browDownRight": 1.14, "mouthPressLeft": 0.46}  # fmt: skip
     rule = {c: g for c, g in tool.gains_by_rule(measured).items() if g != 1.0}
     assert rule == pytest.approx(FACE_UNIT_GAINS, abs=0.011)
+    # the press without its smile (FACE_UNIT_WITHOUT) falls short of the scanned face's travel
+    # (re-measured the same day: 1.52 and 1.40), which the rule would raise; left out of the
+    # table by decision, as the sneer is: raised it reads as a lip stretch, never as a press
+    pressed = tool.gains_by_rule({**measured, "mouthPressLeft": 1.52, "mouthPressRight": 1.40})
+    assert pressed["mouthPressLeft"] == pressed["mouthPressRight"] == 1.46
+    assert "mouthPressLeft" not in FACE_UNIT_GAINS and "mouthPressRight" not in FACE_UNIT_GAINS
