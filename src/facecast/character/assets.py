@@ -57,8 +57,8 @@ ARKIT_UNITS = None  # filled from the schema table on first use
 #: moves the landmarks 3.9–6.7× as far, but the CC0 sneer raised ×2.5 reads as a brow lowerer:
 #: the demo's and the held-out take's disgust both read as anger). Shapes that move farther than
 #: ICT's (eyeSquint, eyeWide, mouthFrown, mouthRollUpper) are left as they are, and mouthPress:
-#: with its smile taken out (FACE_UNIT_WITHOUT) it travels 0.66–0.71 of ICT's, but raised ×1.46 (the
-#: rule) or ×2.5 it reads as a lip stretch, never as a press.
+#: with its smile taken out (FACE_UNIT_WITHOUT) it travels 0.66–0.71 of ICT's, but raised ×1.46
+#: (the rule) or ×2.5 it reads as a lip stretch, never as a press.
 #: docs/character.md has the method; the README's judge section what it did to the figures.
 FACE_UNIT_GAINS = {
     "browInnerUp": 1.73, "browOuterUpLeft": 2.08, "browOuterUpRight": 2.08,
