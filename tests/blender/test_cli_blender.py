@@ -368,12 +368,15 @@ def test_the_mouth_light_lights_the_open_mouth_only_and_turns_with_the_head(
 
     from facecast.character import FaceModel
     from facecast.character.look import mpfb_regions
+    from facecast.character.teeth import build_teeth
 
     a = FaceModel.load().assets
     regions = mpfb_regions()
     inside = np.concatenate([regions["lips"], regions["inside_mouth"]])
     mouth = np.flatnonzero(np.isin(a.body, inside))
-    teeth = len(a.body) + len(a.parts["lashes"]) + np.arange(len(a.parts["teeth"]))
+    # the crowns come last in the body mesh, after the lashes and the tongue
+    crowns = len(build_teeth(a.vertices, a.faces, a.parts["teeth"]).vertices)
+    teeth = len(a.body) + len(a.parts["lashes"]) + len(a.parts["tongue"]) + np.arange(crowns)
     out = _blend(blender, short_take, tmp_path / "mouth.blend")
     code = (
         "import bpy, json, sys\n"

@@ -103,14 +103,18 @@ def _retrack(video, take, *extra):
 # (0.594, 5 of 6, J 0.55: the default mapping does not drive the press here); direct 0.570,
 # gaze r 0.82 (0.89 open), 5 of 6 (anger read as anger; fear as surprise), J 0.62, so the rig
 # costs 10 % of J on this take (the issue's measure, mean r, 1.04x).
+# 2026-12-21, the teeth crown by crown (character.teeth; FXAA): rig 0.594 → 0.669, gaze r 0.81
+# (0.84 open), 5 of 6 (fear read as sadness), J 0.55; direct 0.570 → 0.665, gaze r 0.82 (0.86),
+# 5 of 6 (fear as sadness), J 0.62; the lower lip's pull down, unseen before, is followed
+# (mouthLowerDown r 0.43 / 0.46 through the board, 0.38 / 0.43 direct).
 # Issue 12 asks for 6 of 6 and mean r ≥ 0.75 from the default mapping: this six-emotion take
 # reads 5 of 6, the held-out kind below reads 6 of 6 (asserted there); mean r not reached.
 # (The grey character before painted eyes, brows, lips, lashes and teeth: rig 0.51, 4 of 6,
 # J 0.59; direct 0.42, 3 of 6, J 0.55.)
 MEASURED = {
-    "rig": {"detected": 1.0, "mean_r": 0.56, "recognised": 5, "jaccard": 0.46,
+    "rig": {"detected": 1.0, "mean_r": 0.63, "recognised": 5, "jaccard": 0.46,
             "must": {"happiness", "anger", "disgust", "surprise", "sadness"}},
-    "direct": {"detected": 1.0, "mean_r": 0.52, "recognised": 5, "jaccard": 0.52,
+    "direct": {"detected": 1.0, "mean_r": 0.63, "recognised": 5, "jaccard": 0.52,
                "must": {"happiness", "anger", "disgust", "surprise", "sadness"}},
 }  # fmt: skip
 
@@ -128,6 +132,9 @@ def test_a_rendered_take_is_judged_end_to_end(judged, kind):
         assert d["emotions"][emotion] == emotion, (kind, d["emotions"])
     # the smile is the clearest signal: the tracker follows it closely on every render
     assert d["channels"]["mouthSmileLeft"]["r"] > 0.8
+    # the lower lip's pull down is read against the crowns it bares (r ≈ 0 over the helper
+    # teeth's smooth band, which the crowns replaced)
+    assert min(d["channels"][f"mouthLowerDown{s}"]["r"] for s in ("Left", "Right")) > 0.25
     # the eyes look where the take looks (issue 12: eyeLook r ≥ 0.7)
     assert d["gaze_r"] >= 0.7 and {"eyeLookInLeft", "eyeLookOutRight"} <= set(d["channels"])
     assert "not people's" in d["respondent"]
@@ -218,7 +225,8 @@ def test_a_held_out_take_reads_all_six_and_its_eyes_follow(held_out_take):
     Measured 2026-12-20: gaze_r_open 0.82 (vertical channels 0.67–0.73, horizontal 0.93–0.95),
     gaze r 0.67; with the noise seeded 8 and 9 instead of 7: 0.79 and 0.85 open, 0.66 and 0.68.
     2026-12-21 with the creases drawn (render.CAVITY): 0.73 open, 0.63 (world-space: 0.76,
-    0.64)."""
+    0.64). With the teeth crown by crown: 6 of 6, mean r 0.642, fear's margin 0.045; gaze 0.707
+    open, 0.62."""
     python = VERSIONS["4.5"]
     if not python.exists():
         pytest.skip("the bpy 4.5 wheel is not installed (make blender-env)")
@@ -231,7 +239,7 @@ def test_a_held_out_take_reads_all_six_and_its_eyes_follow(held_out_take):
     looks = {k: v for k, v in d["channels"].items() if k.startswith("eyeLook")}
     assert len(looks) == 8 and d["detected"] == 1.0
     assert d["recognised"] == 6 and d["labelled"] == 6, d["emotions"]
-    assert d["mean_r"] >= 0.55
+    assert d["mean_r"] >= 0.6
     assert d["gaze_r_open"] >= 0.7, looks
     assert d["gaze_r_open"] > d["gaze_r"]  # the blinks cost the whole-take figure
 

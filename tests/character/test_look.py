@@ -154,7 +154,8 @@ def test_the_lit_engines_paint_the_inside_of_the_mouth_lighter_and_light_it(mode
     scene = character_scene(model, load_rig("mhx-panel"))
     assert scene.lit_colours.shape == scene.colours.shape
     np.testing.assert_allclose(scene.mouth_light, p)
-    tongue_top = scene.vertices[-len(a.parts["tongue"]) :, 2].max()  # the last part
+    n = len(a.body) + len(a.parts["lashes"])
+    tongue_top = scene.vertices[n : n + len(a.parts["tongue"]), 2].max()  # after the lashes
     assert p[2] > tongue_top + 0.002  # above the tongue, not in it
 
     from types import SimpleNamespace
@@ -178,8 +179,8 @@ def test_the_scene_carries_the_colours(model):
         np.testing.assert_allclose(scene.eye_colours[side][front, :3], EYE_COLOURS["pupil"])
 
 
-def test_lashes_and_teeth_come_with_the_body_and_follow_the_face_units(model):
-    from facecast.character.look import LASHES, TEETH, TONGUE
+def test_lashes_teeth_and_tongue_come_with_the_body_and_follow_the_face_units(model):
+    from facecast.character.look import LASHES, TEETH, TEETH_NECK, TONGUE
     from facecast.character.scene import character_scene
     from facecast.rig.model import load_rig
 
@@ -191,31 +192,62 @@ def test_lashes_and_teeth_come_with_the_body_and_follow_the_face_units(model):
     assert (lash[:, 2] >= a.eye_centres[side, 2]).all()
     scene = character_scene(model, load_rig("mhx-panel"))
     n_body = len(a.body)
-    assert len(scene.vertices) == n_body + 122 + 136 + 226
-    order = np.concatenate([a.body, a.parts["lashes"], a.parts["teeth"], a.parts["tongue"]])
+    # the body, the lashes and the tongue, then the crowns built inside the helper teeth (which
+    # are not shown): 32 crowns of 6 rings of 12 and two caps each
+    n_crowns = 32 * (6 * 12 + 2)
+    assert len(scene.vertices) == n_body + 122 + 226 + n_crowns
+    order = np.concatenate([a.body, a.parts["lashes"], a.parts["tongue"]])
+    hm08 = len(order)
     tongue = np.isin(order, a.parts["tongue"])
-    np.testing.assert_allclose(scene.vertices[~tongue], a.vertices[order[~tongue]], atol=1e-7)
+    np.testing.assert_allclose(scene.vertices[:hm08][~tongue], a.vertices[order[~tongue]],
+                               atol=1e-7)  # fmt: skip
     # the tongue, 1 cm lower and 3 mm back than the CC0 proxy (whose back rises level with the
     # lower teeth's edge): its top now below that edge, its tip still behind the lower teeth
-    np.testing.assert_allclose(scene.vertices[tongue] - a.vertices[order[tongue]],
+    np.testing.assert_allclose(scene.vertices[:hm08][tongue] - a.vertices[order[tongue]],
                                [[0.0, 0.003, -0.010]] * tongue.sum(), atol=1e-6)  # fmt: skip
     idx, d = a.shape("jawOpen")
     lower = a.vertices[np.intersect1d(a.parts["teeth"], idx)]
-    assert scene.vertices[tongue][:, 2].max() < lower[:, 2].max() - 0.008
-    assert scene.vertices[tongue][:, 1].min() > lower[:, 1].min() + 0.005
-    for part, colour in (("lashes", LASHES), ("teeth", TEETH), ("tongue", TONGUE)):
+    assert scene.vertices[:hm08][tongue][:, 2].max() < lower[:, 2].max() - 0.008
+    assert scene.vertices[:hm08][tongue][:, 1].min() > lower[:, 1].min() + 0.005
+    for part, colour in (("lashes", LASHES), ("tongue", TONGUE)):
         rows = np.isin(order, a.parts[part])
-        np.testing.assert_allclose(scene.colours[rows, :3], [colour] * rows.sum(), atol=1e-6)
-    # jawOpen moves the lower teeth in the scene exactly as the CC0 target does
+        np.testing.assert_allclose(scene.colours[:hm08][rows, :3], [colour] * rows.sum(),
+                                   atol=1e-6)  # fmt: skip
+    # the crowns: enamel at the biting edge, yellowing towards the gum
+    crowns = scene.colours[hm08:, :3]
+    assert np.isclose(crowns, TEETH, atol=1e-6).all(axis=1).sum() > n_crowns / 2
+    assert np.isclose(crowns, TEETH_NECK, atol=1e-6).all(axis=1).sum() >= 32 * 13  # gum ring, cap
+    # jawOpen moves the tongue in the scene exactly as the CC0 target does, and the lower
+    # crowns as the CC0 lower teeth move: as one rigid body, by as much as they (the upper ones
+    # stay with the skull)
     s = scene.shapes.index("jawOpen")
-    idx, d = a.shape("jawOpen")
     pos = {int(v): i for i, v in enumerate(order)}
     moved = [(pos[int(i)], dd) for i, dd in zip(idx, d, strict=True) if int(i) in pos]
     rows = np.array([r for r, _ in moved])
     np.testing.assert_allclose(scene.shape_offsets[s, rows], np.array([dd for _, dd in moved]),
                                atol=1e-7)  # fmt: skip
-    lower = np.isin(order[rows], a.parts["teeth"]).sum()
-    assert lower == 68  # the lower teeth (the upper ones stay with the skull)
-    assert np.isin(order[rows], a.parts["tongue"]).sum() == 226  # and the tongue with them
+    assert np.isin(order[rows], a.parts["tongue"]).sum() == 226
+    crown = scene.vertices[hm08:].astype(np.float64)
+    shift = scene.shape_offsets[s, hm08:].astype(np.float64)
+    lower_crowns = np.linalg.norm(shift, axis=1) > 0
+    assert lower_crowns.sum() == n_crowns / 2
+    assert crown[lower_crowns, 2].max() < crown[~lower_crowns, 2].max()  # the lower ones
+    band = np.intersect1d(a.parts["teeth"], idx)
+    full = np.zeros((len(a.vertices), 3))
+    full[idx] = d
+    band_move = np.linalg.norm(full[band], axis=1)
+    crown_move = np.linalg.norm(shift[lower_crowns], axis=1)
+    assert band_move.min() - 5e-4 < crown_move.min() and crown_move.max() < band_move.max() + 5e-4
+
+    def stretch(p, q):  # the most any distance between two points changes
+        return np.abs(np.linalg.norm(q[:, None] - q[None], axis=2)
+                      - np.linalg.norm(p[:, None] - p[None], axis=2)).max()  # fmt: skip
+
+    band_rest = a.vertices[band].astype(np.float64)
+    band_stretch = stretch(band_rest, band_rest + full[band])
+    assert 0 < band_stretch < 0.002  # the CC0 band itself bends by a little over a millimetre
+    p = crown[lower_crowns][::7]
+    assert stretch(p, p + shift[lower_crowns][::7]) <= band_stretch  # the crowns no more
     # and the faces of every part are in the mesh (all corners inside the kept vertices)
     assert scene.loops.max() < len(scene.vertices)
+    assert scene.loop_start[-1] + scene.loop_total[-1] == len(scene.loops)

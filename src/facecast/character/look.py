@@ -7,7 +7,8 @@ eyebrow asset. So :func:`eyeball` builds a finer sphere at each helper eye's cen
 :func:`skin_colours` colours the body's vertices: a skin tone, the eyebrows (the vertices the
 brow shapes move, in a band above each eye, darkest along the brow's centre line), the lips
 (MPFB2's lips texture), the inside of the mouth (MPFB2's inside-mouth texture), and the
-helper upper lashes, teeth and tongue that the face units move with the body. Colours are per
+helper upper lashes and tongue that the face units move with the body; :func:`teeth_colours`
+paints the crowns of :mod:`facecast.character.teeth`. Colours are per
 vertex, linear RGBA in [0, 1], so they follow every shape key; Workbench shows them as the colour
 attribute, and EEVEE and Cycles through a material that reads the attribute.
 
@@ -36,6 +37,7 @@ __all__ = [
     "mpfb_materials",
     "mpfb_regions",
     "skin_colours",
+    "teeth_colours",
 ]
 
 #: Linear RGB (Blender's scene-linear) of the painted regions.
@@ -44,6 +46,8 @@ BROW = (0.035, 0.022, 0.015)
 LIPS = (0.50, 0.20, 0.18)
 LASHES = (0.02, 0.015, 0.012)
 TEETH = (0.78, 0.74, 0.64)
+#: The crowns' colour at the gum: enamel thins towards the neck and the dentine's yellow shows
+TEETH_NECK = (0.66, 0.56, 0.42)
 MOUTH = (0.09, 0.02, 0.02)  # Workbench: no shadows, so the paint darkens an open mouth
 MOUTH_LIT = (0.30, 0.08, 0.07)  # EEVEE, Cycles: their shadows darken it (module docstring)
 TONGUE_LIT = (0.36, 0.11, 0.10)
@@ -191,6 +195,16 @@ def skin_colours(assets, body_index: np.ndarray | None = None, *, lit: bool = Fa
     tongue = TONGUE_LIT if lit else TONGUE
     for part, colour in (("lashes", LASHES), ("teeth", TEETH), ("tongue", tongue)):
         out[np.isin(body_index, assets.parts.get(part, [])), :3] = colour
+    return out
+
+
+def teeth_colours(height: np.ndarray) -> np.ndarray:
+    """(T, 4) linear RGBA of the crowns' vertices from their ``height`` (0 at the biting edge, 1
+    at the gum): :data:`TEETH` over the biting half, yellowing to :data:`TEETH_NECK` at the gum.
+    """
+    t = np.clip(2 * np.asarray(height, np.float64) - 1, 0.0, 1.0)[:, None]
+    out = np.ones((len(t), 4), np.float32)
+    out[:, :3] = (1 - t) * np.asarray(TEETH) + t * np.asarray(TEETH_NECK)
     return out
 
 

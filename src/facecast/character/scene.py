@@ -33,8 +33,10 @@ from facecast.character.look import (
     mouth_light_position,
     mpfb_materials,
     skin_colours,
+    teeth_colours,
 )
 from facecast.character.model import FaceModel
+from facecast.character.teeth import build_teeth, follow
 from facecast.rig.model import ControlRig
 
 __all__ = [
@@ -52,8 +54,9 @@ __all__ = [
     "gaze_target",
 ]
 
-#: The hm08 helper parts that are shown with the body.
-SHOWN_PARTS = ("lashes", "teeth", "tongue")
+#: The hm08 helper parts that are shown with the body; the helper teeth are not (one smooth band
+#: per jaw): crowns built inside them are (:mod:`facecast.character.teeth`).
+SHOWN_PARTS = ("lashes", "tongue")
 #: Where the helper tongue is moved (m, +Y back, +Z up): the CC0 proxy's back rises level with
 #: the lower teeth's edge, so it filled an open mouth; lowered 1 cm and set 3 mm back it lies on
 #: the floor of the mouth behind the lower teeth, and the jaw shapes still move it.
@@ -321,6 +324,20 @@ def board_scene(
     return BoardScene(rig, tuple(bones), drivers, channel_targets(rig))
 
 
+def _crown_offsets(assets, teeth, shapes: Sequence[str]) -> np.ndarray:
+    """(S, T, 3) offsets of the crowns for each of ``shapes``: as their helper band moves."""
+    out = np.zeros((len(shapes), len(teeth.vertices), 3), np.float32)
+    moved = np.zeros((len(assets.vertices), 3), np.float32)
+    for s, name in enumerate(shapes):
+        idx, d = assets.shape(name)
+        moved[idx] = d
+        for jaw, band in enumerate(teeth.bands):
+            mine = teeth.jaw == jaw
+            out[s, mine] = follow(assets.vertices[band], moved[band], teeth.vertices[mine])
+        moved[idx] = 0.0
+    return out
+
+
 def character_scene(
     model: FaceModel, rig: ControlRig, extra_shapes: Sequence[str] = ()
 ) -> CharacterScene:
@@ -328,8 +345,9 @@ def character_scene(
     ``extra_shapes`` (of the model's) are added as shape keys without drivers (the ``--direct``
     render keys every ARKit shape itself)."""
     a = model.assets
-    # the body and the helper geometry the face units move with it: the upper lashes, the teeth
-    # and the tongue (lowered onto the floor of the mouth: TONGUE_OFFSET)
+    # the body and the helper geometry the face units move with it: the upper lashes and the
+    # tongue (lowered onto the floor of the mouth: TONGUE_OFFSET); then the crowns built inside
+    # the helper teeth, which move as their band does
     parts = [a.parts[k] for k in SHOWN_PARTS if k in a.parts]
     body = np.concatenate([a.body, *parts]).astype(np.int64)
     vertices, loops, start, total = _submesh(a.vertices, a.faces, body)
@@ -344,6 +362,20 @@ def character_scene(
         idx, d = a.shape(name)
         ok = where[idx] >= 0
         offsets[s, where[idx[ok]]] = d[ok]
+    head_weights = a.head_weights[body].astype(np.float32)
+    colours, lit_colours = skin_colours(a, body), skin_colours(a, body, lit=True)
+    teeth = build_teeth(a.vertices, a.faces, a.parts.get("teeth", []))
+    if teeth is not None:
+        offsets = np.concatenate([offsets, _crown_offsets(a, teeth, driven)], axis=1)
+        start = np.concatenate([start, teeth.loop_start + len(loops)])
+        loops = np.concatenate([loops, teeth.loops + len(vertices)]).astype(np.int32)
+        vertices = np.concatenate([vertices, teeth.vertices])
+        total = np.concatenate([total, teeth.loop_total]).astype(np.int32)
+        jaw_weight = [a.head_weights[band].mean() for band in teeth.bands]
+        head_weights = np.concatenate([head_weights, np.take(jaw_weight, teeth.jaw)])
+        head_weights = head_weights.astype(np.float32)
+        colours = np.concatenate([colours, teeth_colours(teeth.height)])
+        lit_colours = np.concatenate([lit_colours, teeth_colours(teeth.height)])
     eyes, eye_colours = {}, {}
     for k, side in enumerate(("L", "R")):
         *mesh, eye_colours[side] = eyeball(a.eye_centres[k], eye_radius(a, side))
@@ -358,13 +390,13 @@ def character_scene(
         shapes=tuple(driven),
         shape_offsets=offsets,
         eyes=eyes,
-        head_weights=a.head_weights[body].astype(np.float32),
+        head_weights=head_weights,
         bones=board.bones,
         drivers=board.drivers,
         targets=board.targets,
         credits=str(a.info.get("credits", "")),
-        colours=skin_colours(a, body),
-        lit_colours=skin_colours(a, body, lit=True),
+        colours=colours,
+        lit_colours=lit_colours,
         mouth_light=mouth_light_position(a),
         eye_colours=eye_colours,
         materials=mpfb_materials(),
