@@ -193,7 +193,7 @@ def skin_colours(assets, body_index: np.ndarray | None = None, *, lit: bool = Fa
     out[lips, :3] = 0.5 * out[lips, :3] + 0.5 * np.asarray(LIPS)  # a tint, not paint
     out[mouth, :3] = MOUTH_LIT if lit else MOUTH
     tongue = TONGUE_LIT if lit else TONGUE
-    for part, colour in (("lashes", LASHES), ("teeth", TEETH), ("tongue", tongue)):
+    for part, colour in (("lashes", LASHES), ("tongue", tongue)):
         out[np.isin(body_index, assets.parts.get(part, [])), :3] = colour
     return out
 

@@ -374,8 +374,11 @@ def character_scene(
         jaw_weight = [a.head_weights[band].mean() for band in teeth.bands]
         head_weights = np.concatenate([head_weights, np.take(jaw_weight, teeth.jaw)])
         head_weights = head_weights.astype(np.float32)
-        colours = np.concatenate([colours, teeth_colours(teeth.height)])
-        lit_colours = np.concatenate([lit_colours, teeth_colours(teeth.height)])
+        crowns = teeth_colours(teeth.height)  # the same lit and unlit
+        colours, lit_colours = (
+            np.concatenate([colours, crowns]),
+            np.concatenate([lit_colours, crowns]),
+        )
     eyes, eye_colours = {}, {}
     for k, side in enumerate(("L", "R")):
         *mesh, eye_colours[side] = eyeball(a.eye_centres[k], eye_radius(a, side))
