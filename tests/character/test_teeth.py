@@ -8,10 +8,11 @@ from collections import Counter
 import cv2
 import numpy as np
 import pytest
-from scipy.spatial import Delaunay
+from scipy.spatial import ConvexHull, Delaunay
 from scipy.spatial.transform import Rotation
 
-from facecast.character.teeth import CROWN_WIDTHS, band_grid, build_teeth, follow
+import facecast.character.teeth as teeth_module
+from facecast.character.teeth import CROWN_WIDTHS, LEAN, REACH, SHOW, band_grid, build_teeth, follow
 from facecast.errors import DataFileError
 
 
@@ -21,8 +22,16 @@ def assets(model):
 
 
 @pytest.fixture(scope="module")
-def teeth(assets):
+def built(assets):
     return build_teeth(assets.vertices, assets.faces, assets.parts["teeth"])
+
+
+@pytest.fixture(scope="module")
+def teeth(assets):
+    """The crowns as built inside their bands, the upper front teeth not lengthened."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(teeth_module, "SHOW", 0.0)
+        return build_teeth(assets.vertices, assets.faces, assets.parts["teeth"])
 
 
 def test_the_helper_teeth_are_read_as_two_grids_of_the_meshs_own_quads(assets):
@@ -151,3 +160,83 @@ def test_follow_moves_the_points_as_the_band_rigidly_moves():
 
 def test_no_helper_teeth_no_crowns(assets):
     assert build_teeth(assets.vertices, assets.faces, []) is None
+
+
+@pytest.fixture(scope="module")
+def scene(model):
+    from facecast.character.scene import character_scene
+    from facecast.rig.model import load_rig
+
+    return character_scene(model, load_rig("mhx-panel"), model.shape_names[:52])
+
+
+def test_the_upper_front_teeth_are_lengthened_and_nothing_else(built, teeth):
+    assert SHOW > 0
+    kind = np.abs(np.arange(16) - 7.5) - 0.5  # 0 central incisor … 7 third molar, both sides
+    for t in range(32):
+        a = teeth.vertices[teeth.tooth == t].astype(np.float64)
+        b = built.vertices[built.tooth == t].astype(np.float64)
+        if t >= 16 or not REACH[int(kind[t])]:
+            np.testing.assert_array_equal(a, b)  # the lower teeth and the back teeth as built
+            continue
+        # the rings (not the two caps, placed from them): down at the edge, by less towards
+        # the gum, leaning out (forward)
+        drop = (b - a)[:-2]
+        h = teeth.height[teeth.tooth == t][:-2]
+        np.testing.assert_allclose(-drop[:, 2], SHOW * REACH[int(kind[t])] * (1 - h), atol=1e-6)
+        out = np.linalg.norm(drop[:, :2], axis=1)
+        np.testing.assert_allclose(out, LEAN * -drop[:, 2], atol=1e-6)
+        if t in (7, 8):  # the central incisors lean forward (−Y), all but the gum ring
+            assert (drop[h < 1, 1] < -1e-4).all() and not drop[h == 1].any()
+    # the same polygons
+    np.testing.assert_array_equal(teeth.loops, built.loops)
+
+
+def test_the_upper_incisors_show_below_the_upper_lip_as_a_persons_do(model, scene):
+    """With the lips apart, the upper central incisors' edge sits below the upper lip by about
+    what a person's does: 1.9 mm (men) to 3.4 mm (women) on average at rest (Vig & Brundo 1978);
+    built flush with their band they hid behind it (0.2 mm)."""
+    a = model.assets
+    n_body, n_crowns = len(a.body), 32 * 74
+    jaw = scene.shape_offsets[scene.shapes.index("jawOpen")].astype(np.float64)
+    front = a.vertices[a.parts["teeth"], 1].min()  # the CC0 teeth's front
+    moves = np.linalg.norm(jaw[:n_body], axis=1)
+    for w in (0.25, 0.5, 1.0):
+        p = scene.vertices.astype(np.float64) + w * jaw
+        upper = p[-n_crowns:][: n_crowns // 2]
+        edge = upper[np.abs(upper[:, 0]) < 0.002, 2].min()
+        body = p[:n_body]
+        # the midline of the lips in front of the teeth, the upper lip the part the jaw
+        # barely moves
+        lips = (np.abs(body[:, 0]) < 0.002) & (body[:, 1] < front) & (abs(body[:, 2] - edge) < 0.02)
+        upper_lip = lips & (moves < 0.3 * moves[lips].max())
+        show = body[upper_lip, 2].min() - edge
+        assert 0.0019 <= show <= 0.0034, (w, show)
+
+
+def test_no_crown_enters_one_of_the_other_jaw(scene):
+    """At rest and with each ARKit shape at 1, no upper crown reaches into a lower one's hull,
+    nor a lower one into an upper's, but for the sideways jaw shapes at full weight, which slide
+    the lower canine under the upper central incisor's lengthened edge, by under 0.6 mm (hidden
+    behind it; a person opens the jaw a little to move it so far sideways)."""
+    n_crowns = 32 * 74
+    rest = scene.vertices[-n_crowns:].astype(np.float64)
+    tooth = np.repeat(np.arange(32), 74)  # as built: one crown's vertices after another's
+    hulls_checked = 0
+    for s in [None, *range(len(scene.shapes))]:
+        p = rest if s is None else rest + scene.shape_offsets[s, -n_crowns:]
+        crowns = [p[tooth == t] for t in range(32)]
+        lo = np.array([c.min(axis=0) for c in crowns])
+        hi = np.array([c.max(axis=0) for c in crowns])
+        for u in range(16):
+            for low in range(16, 32):
+                if (lo[u] > hi[low]).any() or (lo[low] > hi[u]).any():
+                    continue  # their boxes do not meet
+                for a, b in ((crowns[u], crowns[low]), (crowns[low], crowns[u])):
+                    hull = ConvexHull(b)
+                    inside = (hull.equations[:, :3] @ a.T + hull.equations[:, 3:]).max(axis=0)
+                    name = scene.shapes[s] if s is not None else "rest"
+                    allowed = 0.0006 if name in ("jawLeft", "jawRight") else 0.0
+                    assert inside.min() >= -allowed, name
+                    hulls_checked += 1
+    assert hulls_checked > 0

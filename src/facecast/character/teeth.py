@@ -7,7 +7,10 @@ with sixteen crowns (central and lateral incisor, canine, two premolars, three m
 their widths in proportion to a person's average crown widths, scaled to fill the band's arch,
 each a rounded section lofted from the biting edge to the gum and bent along the arch, inside the
 band's volume: gaps open between them where a person's do (the embrasures at the biting edge),
-and the dark of the mouth shows through.
+and the dark of the mouth shows through. The band's edge is level with the lips' closing line;
+the upper incisors (and a little the canines) are lengthened past it, leaning out, so that they
+show below the upper lip when the lips part and overlap the lower ones in front, as a person's
+do (``SHOW``).
 
 The crowns move with their band: :func:`follow` fits, for every shape, the affine map that takes
 the band's rest positions to its moved ones (least squares, exact for a rigid motion) and applies
@@ -26,7 +29,7 @@ import numpy as np
 
 from facecast.errors import DataFileError
 
-__all__ = ["CROWN_WIDTHS", "Teeth", "band_grid", "build_teeth", "follow"]
+__all__ = ["CROWN_WIDTHS", "REACH", "SHOW", "Teeth", "band_grid", "build_teeth", "follow"]
 
 #: Mean mesiodistal crown widths (mm), central incisor → third molar, of the permanent maxillary
 #: and mandibular teeth (Ash & Nelson, *Wheeler's Dental Anatomy, Physiology and Occlusion*, the
@@ -45,6 +48,16 @@ THICK_FRONT = np.array([0.5, 0.7, 0.85, 0.95, 0.95, 0.9])
 THICK_BACK = np.array([0.8, 0.9, 0.95, 0.95, 0.95, 0.9])
 #: Each crown's share of the arch that it fills; the rest is the gap at its widest.
 FILL = 0.97
+#: How far the upper front teeth reach below their band's biting edge (m), leaning out as they
+#: go (``LEAN`` of the drop, labially), and each kind's share of it (central incisor … third
+#: molar). The band's edge is level with the lips' closing line, so its teeth stay hidden behind
+#: the upper lip when the jaw drops; a person's upper incisors show below the relaxed upper lip
+#: by 1.9 mm (men) to 3.4 mm (women) on average (Vig & Brundo 1978, *J. Prosthet. Dent.*
+#: 39(5)), and overlap the lower incisors in front (the overbite). Lengthened from the edge,
+#: the gum end kept; the back teeth, which meet their opposites, not at all.
+SHOW = 0.0025
+LEAN = 0.5
+REACH = (1.0, 0.9, 0.3, 0.0, 0.0, 0.0, 0.0, 0.0)
 SEGMENTS = 12  # corners of a crown's section
 SQUARENESS = 4.0  # superellipse exponent of the section (2: an ellipse)
 
@@ -215,6 +228,10 @@ def _crowns(grid: np.ndarray, v: np.ndarray, upper: bool, first: int):
             labial, lingual = _along(f["labial"], h), _along(f["lingual"], h)
             across = (1 + sw * thick[level]) / 2  # 0 lingual … 1 labial
             ring = lingual + across[:, None] * (labial - lingual)
+            if upper and REACH[k]:
+                out = (labial - lingual).mean(axis=0) * [1, 1, 0]
+                drop = SHOW * REACH[k] * (1 - h)
+                ring += drop * (LEAN * out / np.linalg.norm(out) - [0, 0, 1])
             verts += ring.tolist()
             heights += [h] * SEGMENTS
             if level:
