@@ -198,6 +198,34 @@ def test_the_virtual_respondent_rates_and_scores_by_hand(performance):
     assert rep.jaccard == pytest.approx(np.mean(list(by.values())), abs=1e-4)
 
 
+def test_each_segment_keeps_its_prototype_shown_and_read_at_the_apex(performance):
+    ref, labels = performance
+    fps = 30.0
+    t = np.arange(int(ref.time[-1] * fps) + 1) / fps
+    w = 0.4 * _at(ref, t)  # a tracker that reads this face's expressions at 0.4
+    for side in ("Left", "Right"):
+        w[:, ARKIT.index[f"browDown{side}"]] = 0.0  # and never sees the brows lowered
+    w[:, ARKIT.index["eyeSquintLeft"]] += 0.2  # and reads one eye as narrowed even at rest
+    rep = compare(_reading(w, fps), ref, fps=fps, labels=labels)
+    assert len(rep.segments) == 6
+    for seg in rep.segments:
+        proto = prototypes()[seg["emotion"]]
+        assert set(seg["apex"]) == set(proto), seg["emotion"]
+        for ch, v in seg["apex"].items():
+            # the apex frames hold the expression at >= 90 % of its peak (the module's rule)
+            assert 0.9 * proto[ch] - 1e-4 <= v["shown"] <= proto[ch] + 1e-4, (seg["emotion"], ch)
+            want = 0.0 if ch.startswith("browDown") else 0.4 * v["shown"]  # rest subtracted
+            assert v["read"] == pytest.approx(want, abs=2e-3), (seg["emotion"], ch)
+    sadness = next(s for s in rep.segments if s["emotion"] == "sadness")
+    assert summary_of(sadness) == "browInnerUp 0.70→0.28, mouthFrown 0.60→0.24, browDown 0.30→0.00"
+
+
+def summary_of(seg):
+    from facecast.cli.evaluation import apex_summary
+
+    return apex_summary(seg["apex"])
+
+
 def test_a_blank_eyed_rest_reading_is_subtracted_before_recognition(performance):
     ref, labels = performance
     fps = 30.0

@@ -326,6 +326,18 @@ def print_visibility(con: Console, result) -> None:
         con.print(f"  [yellow]note[/yellow]: {escape(str(note))}")
 
 
+def apex_summary(apex: dict[str, dict]) -> str:
+    """A segment's prototype channels as ``name shown→read``, the two sides of a pair as one
+    (their mean, the side dropped from the name), the strongest shown first."""
+    pairs: dict[str, list[dict]] = {}
+    for name, v in apex.items():
+        pairs.setdefault(name.removesuffix("Left").removesuffix("Right"), []).append(v)
+    rows = [(k, np.mean([v["shown"] for v in vs]), np.mean([v["read"] for v in vs]))
+            for k, vs in pairs.items()]  # fmt: skip
+    rows.sort(key=lambda row: -row[1])
+    return ", ".join(f"{k} {shown:.2f}→{read:.2f}" for k, shown, read in rows) or "—"
+
+
 def print_retrack(con: Console, report, title: str | None = None) -> None:
     """The judge's summary: detection, channel agreement, recognition, the virtual respondent."""
     d = report.as_dict()
@@ -354,6 +366,7 @@ def print_retrack(con: Console, report, title: str | None = None) -> None:
         t.add_column("recognised")
         t.add_column("cosine to intended", justify="right")
         t.add_column("J (virtual respondent)", justify="right")
+        t.add_column("its prototype at the apex: shown → read")
         for seg in d["segments"]:
             cos = seg.get("cosine", {}).get(seg["emotion"])
             j = d["jaccard_by_emotion"].get(seg["emotion"])
@@ -362,6 +375,7 @@ def print_retrack(con: Console, report, title: str | None = None) -> None:
                 escape(str(seg["recognised"] or f"— ({seg.get('note', '')})")),
                 "—" if cos is None else f"{cos:.2f}",
                 "—" if j is None else f"{j:.3f}",
+                escape(apex_summary(seg.get("apex", {}))),
             )
         con.print(t)
         jac = "—" if d["jaccard"] is None else f"{d['jaccard']:.3f}"

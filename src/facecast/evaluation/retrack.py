@@ -15,7 +15,9 @@ take, both as ARKit weights (the reference converted through the channel tables)
   segment's frames whose reference expression is at ≥ 90 % of its peak), minus the tracker's
   reading of the same face at rest (the median over the frames where the reference is neutral),
   is compared by cosine over the 52 weights with each emotion's prototype; the nearest is the
-  recognised emotion;
+  recognised emotion. Each segment also keeps, for the channels of its intended emotion's
+  prototype, what the take showed at the apex and what the tracker read there (rest-corrected,
+  as compared): which of the prototype's signals the tracker missed;
 - **a virtual respondent**: per segment, the intensity of each emotion — the projection of the
   apex reading onto the prototype, in units of the prototype (clipped to [0, 1]) — becomes a
   rating on the paper's 0–5 scale; these ratings make the paper's contingency tables (one rating
@@ -330,6 +332,7 @@ def compare(
 def _judge(obs, ref, seen, t_video, labels, notes):
     """Recognition per labelled segment and the virtual respondent's Jaccard."""
     protos = _prototypes()
+    names = get_schema(_ARKIT).channels
     expressive = protos.any(axis=0)  # the channels any prototype uses
     energy = ref[:, expressive].sum(axis=1)
     rest = seen & (ref[:, expressive].max(axis=1) < 0.05)
@@ -358,10 +361,15 @@ def _judge(obs, ref, seen, t_video, labels, notes):
         levels = np.rint(intensity * (LEVELS - 1)).astype(int)
         e = EKMAN.index(lab.emotion)
         counts[0, e, np.arange(len(EKMAN)), levels] += 1
+        shown = ref[apex].mean(axis=0)
         seg.update(
             recognised=EKMAN[int(np.argmax(cos))],
             cosine={name: round(c, 4) for name, c in zip(EKMAN, cos, strict=True)},
             ratings={name: int(v) for name, v in zip(EKMAN, levels, strict=True)},
+            apex={
+                names[k]: {"shown": round(float(shown[k]), 4), "read": round(float(d[k]), 4)}
+                for k in np.flatnonzero(protos[e])
+            },
         )
         segments.append(seg)
     rated = counts[0].sum(axis=(1, 2)) > 0
