@@ -216,14 +216,20 @@ def test_each_segment_keeps_its_prototype_shown_and_read_at_the_apex(performance
             assert 0.9 * proto[ch] - 1e-4 <= v["shown"] <= proto[ch] + 1e-4, (seg["emotion"], ch)
             want = 0.0 if ch.startswith("browDown") else 0.4 * v["shown"]  # rest subtracted
             assert v["read"] == pytest.approx(want, abs=2e-3), (seg["emotion"], ch)
-    sadness = next(s for s in rep.segments if s["emotion"] == "sadness")
-    assert summary_of(sadness) == "browInnerUp 0.70→0.28, mouthFrown 0.60→0.24, browDown 0.30→0.00"
+    # the printout: a line per segment under the table, the sides of a pair as one
+    assert "sadness: browInnerUp 0.70→0.28, mouthFrown 0.60→0.24, browDown 0.30→0.00" in (
+        printed(rep)
+    )
 
 
-def summary_of(seg):
-    from facecast.cli.evaluation import apex_summary
+def printed(report) -> str:
+    from rich.console import Console
 
-    return apex_summary(seg["apex"])
+    from facecast.cli.evaluation import print_retrack
+
+    con = Console(record=True, width=200)
+    print_retrack(con, report)
+    return con.export_text()
 
 
 def test_a_blank_eyed_rest_reading_is_subtracted_before_recognition(performance):

@@ -366,7 +366,6 @@ def print_retrack(con: Console, report, title: str | None = None) -> None:
         t.add_column("recognised")
         t.add_column("cosine to intended", justify="right")
         t.add_column("J (virtual respondent)", justify="right")
-        t.add_column("its prototype at the apex: shown → read")
         for seg in d["segments"]:
             cos = seg.get("cosine", {}).get(seg["emotion"])
             j = d["jaccard_by_emotion"].get(seg["emotion"])
@@ -375,9 +374,12 @@ def print_retrack(con: Console, report, title: str | None = None) -> None:
                 escape(str(seg["recognised"] or f"— ({seg.get('note', '')})")),
                 "—" if cos is None else f"{cos:.2f}",
                 "—" if j is None else f"{j:.3f}",
-                escape(apex_summary(seg.get("apex", {}))),
             )
         con.print(t)
+        con.print("  the intended prototype at the apex, shown → read:")
+        for seg in d["segments"]:
+            shown = apex_summary(seg.get("apex", {}))
+            con.print(f"    {escape(str(seg['emotion']))}: {escape(shown)}")
         jac = "—" if d["jaccard"] is None else f"{d['jaccard']:.3f}"
         con.print(
             f"  recognised {d['recognised']} of {d['labelled']}; virtual respondent J vs the "
