@@ -117,7 +117,7 @@ test:
 
 # `make bench BENCH_ARGS=--write-readme` writes the figures into the README's bench blocks
 bench: $(STAMP) blender-env
-	for b in retarget capture character simplify blender retrack calibrate batch; do \
+	for b in retarget capture character simplify blender calibrate retrack batch; do \
 		$(PY) benchmarks/$$b.py $(BENCH_ARGS) || exit 1; done
 
 clean:

@@ -3,8 +3,10 @@ channel alone, 0 → 1 → 0, Workbench at 320×240 through the bpy 4.5 wheel, r
 MediaPipe) on the shapes (``--direct``) and through the default mapping and the face board.
 
 A reading, not a timing: the two sides are the same calibration take, and a channel the tracker
-cannot see on the direct render cannot be judged on any mapping. Usage: ``python
-benchmarks/calibrate.py [--write-readme]``.
+cannot see on the direct render cannot be judged on any mapping. With ``--write-readme`` the
+calibration on the shapes is also kept as ``benchmarks/calibration-shapes.json``, which
+``benchmarks/retrack.py`` gives the judge (``--calibration``) for its mean r over the channels
+the tracker can see. Usage: ``python benchmarks/calibrate.py [--write-readme]``.
 """
 
 from __future__ import annotations
@@ -14,10 +16,14 @@ import os
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import BLENDER, readme_args, require_blender, write_readme_block
+
+#: the calibration on the shapes, kept for benchmarks/retrack.py
+SHAPES = Path(__file__).resolve().parent / "calibration-shapes.json"
 
 
 def calibrate(folder: Path, mapping: str | None) -> dict:
@@ -71,6 +77,9 @@ def main() -> None:
     print("\n".join(lines))
     if args.write_readme:
         write_readme_block("calibrate", lines)
+        made = (f"benchmarks/calibrate.py on {time.strftime('%Y-%m-%d')}: facecast eval "
+                f"calibrate on the shapes, Workbench 320x240, bpy 4.5")  # fmt: skip
+        SHAPES.write_text(json.dumps({**direct, "video": None, "made_by": made}, indent=1) + "\n")
 
 
 if __name__ == "__main__":

@@ -14,7 +14,9 @@ intensity, other timing, tracker noise, a gaze three times as wide) — each bak
 ``--direct`` (the tracker's weights on the shapes, no mapping or rig), all with Workbench at
 320×240 through the bpy 4.5 wheel, and the default mapping's bake again at 640×480 (``facecast
 render``'s own size; the demo's is also the render-speed figure), then re-tracked: faces
-detected, mean r over the moving channels, the gaze's r (the eyeLook channels; and on the
+detected, mean r over the moving channels, the same without the channels the tracker cannot see
+on the shapes (``eval retrack --calibration`` with ``benchmarks/calibration-shapes.json``, which
+``benchmarks/calibrate.py --write-readme`` keeps), the gaze's r (the eyeLook channels; and on the
 frames where the take's eyes are open, blinks left out), emotions recognised of 6, the virtual
 respondent's J against the ideal table, and what the rig costs (mean r rig / direct, at
 320×240).
@@ -33,6 +35,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import missed, readme_args, render_take, require_blender, write_readme_block
+
+#: what the tracker sees of each channel moved alone on the shapes (benchmarks/calibrate.py)
+CALIBRATION = Path(__file__).resolve().parent / "calibration-shapes.json"
 
 
 def speed(video: Path) -> dict:
@@ -100,12 +105,22 @@ def judge_take(tmp: Path, name: str, batch, segments) -> tuple[dict, dict, float
     print(f"{name}: rendered {DEFAULT_MAPPING} at 640x480 in {big_secs:.0f} s", flush=True)
     reports = {}
     for kind, (take, video) in videos.items():
-        r = reports[kind] = retrack(video, take)
-        print(f"{name} {kind}: detected {r.detected:.2f}, mean r {r.mean_r:.3f}, gaze r "
+        r = reports[kind] = retrack(video, take, calibration=CALIBRATION)
+        print(f"{name} {kind}: detected {r.detected:.2f}, mean r {r.mean_r:.3f} (seen "
+              f"{r.mean_r_seen:.3f}), gaze r "
               f"{r.gaze_r:.3f} (open {r.gaze_r_open:.3f}), recognised {r.recognised}/6 "
               f"{r.emotions}, J {r.jaccard:.3f}",
               flush=True)  # fmt: skip
     return reports, videos, reports[BIG].frames / big_secs
+
+
+def _unseen(results: dict) -> list[str]:
+    """The channels left out of any row's second mean, in the order the rows name them."""
+    out: list[str] = []
+    for rows in results.values():
+        for r in rows.values():
+            out += [c for c in r.unseen if c not in out]
+    return out
 
 
 def main() -> None:
@@ -114,6 +129,8 @@ def main() -> None:
     from facecast.retarget import DEFAULT_MAPPING
 
     require_blender()
+    if not CALIBRATION.is_file():
+        raise SystemExit(f"no {CALIBRATION}: run benchmarks/calibrate.py --write-readme first")
     speeds, results = {}, {}
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
@@ -141,9 +158,9 @@ def main() -> None:
     lines += [
         "",
         "| take (Workbench, 320×240 unless named) | driven by | faces detected | mean r "
-        "(channels) | gaze r (eyeLook) | gaze r, eyes open | emotions recognised of 6 | "
-        "virtual respondent J | mean r rig / direct |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "(channels) | mean r without the unseen (channels) | gaze r (eyeLook) | gaze r, eyes "
+        "open | emotions recognised of 6 | virtual respondent J | mean r rig / direct |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for take, rows in results.items():
         for kind, r in rows.items():
@@ -152,9 +169,15 @@ def main() -> None:
             driven = NAMES[DEFAULT_MAPPING if kind == BIG else kind]
             lines.append(
                 f"| {label} | {driven} | {r.detected:.2f} | {r.mean_r:.3f} "
-                f"({len(r.channels)}) | {r.gaze_r:.3f} | {r.gaze_r_open:.3f} | {r.recognised} "
+                f"({len(r.channels)}) | {r.mean_r_seen:.3f} ({len(r.channels) - len(r.unseen)}) "
+                f"| {r.gaze_r:.3f} | {r.gaze_r_open:.3f} | {r.recognised} "
                 f"(missed: {missed(r)}) | {r.jaccard:.3f} | {cost} |"
             )
+    lines += [
+        "",
+        f"Without the unseen: the moving channels that `eval calibrate` on the shapes "
+        f"found unseen ({CALIBRATION.name}: {', '.join(_unseen(results))}) left out.",
+    ]
     for take, rows in results.items():
         blind = sorted(c for c, v in rows["direct"].channels.items() if v["r"] < 0.3)
         lines += ["", f"{take}: channels the tracker does not follow even on the direct render "

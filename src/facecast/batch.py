@@ -15,7 +15,9 @@ a table of its settings::
     [render]                             # engine, size, samples, direct, gaze, chunk
     size = [320, 240]
     chunk = 300                          # frames per task: a long take renders on many workers
-    [retrack]                            # the judge, on the render
+    [retrack]                            # the judge, on the render; calibration (optional):
+    calibration = "calibration.json"     # an eval calibrate result, for mean r without the
+                                         # channels it found unseen
 
 Every take is imported (``take.fctake``), then each step given runs on what the step before it
 wrote: ``baked.fctake``, ``simplified.fctake``, ``export.<format>``, ``render.mp4`` (frame ranges
@@ -93,7 +95,8 @@ class RenderSettings(FrozenModel):
 
 
 class RetrackSettings(FrozenModel):
-    pass
+    #: an ``eval calibrate`` result (its calibration.json or folder), relative to the manifest
+    calibration: Name | None = None
 
 
 class Manifest(FrozenModel):
@@ -114,6 +117,8 @@ class Job:
     path: Path
     output: Path
     takes: dict[str, Path]
+    #: the retrack step's calibration file, resolved (None without one)
+    calibration: Path | None = None
 
 
 def read_manifest(path: str | os.PathLike) -> Job:
@@ -149,7 +154,16 @@ def read_manifest(path: str | os.PathLike) -> Job:
                 raise BatchError(f"two takes are named {name!r}: {takes[name]} and {p}",
                                  file=shown, column=f"takes[{i}]")  # fmt: skip
             takes[name] = p.resolve()
-    return Job(m, Path(path).resolve(), base / m.output, takes)
+    calibration = None
+    if m.retrack is not None and m.retrack.calibration is not None:
+        calibration = base / m.retrack.calibration
+        if calibration.is_dir():
+            calibration = calibration / "calibration.json"
+        if not calibration.is_file():
+            raise BatchError(f"no such calibration {m.retrack.calibration!r}", file=shown,
+                             column="retrack.calibration")  # fmt: skip
+        calibration = calibration.resolve()
+    return Job(m, Path(path).resolve(), base / m.output, takes, calibration)
 
 
 def _is_glob(pattern: str) -> bool:
@@ -261,10 +275,11 @@ def _retrack(inputs: list[Path], output: Path, settings: dict) -> dict:
     from facecast.pipeline import retrack
     from facecast.textfiles import write_atomic
 
-    report = retrack(inputs[0], inputs[1])
+    report = retrack(inputs[0], inputs[1], calibration=inputs[2] if len(inputs) > 2 else None)
     d = report.as_dict()
     write_atomic(output, json.dumps(d, indent=1))
-    return {"frames": d["frames"], "detected": d["detected"], "mean_r": d["mean_r"]}
+    return {"frames": d["frames"], "detected": d["detected"], "mean_r": d["mean_r"],
+            "mean_r_seen": d["mean_r_seen"]}  # fmt: skip
 
 
 _STEPS: dict[str, Callable[[list[Path], Path, dict], dict]] = {
@@ -577,9 +592,11 @@ def _drive(client, job: Job, m: Manifest, started: float, scheduler, progress) -
         previous = res.steps.get(step)
         res.steps[step] = "done" if "done" in (previous, out["status"]) else out["status"]
         if step == "render" and m.retrack is not None:
-            submit("step", name, "retrack", run_step, "retrack", name,
-                   [str(d / "render.mp4"), str(render_input[name])], str(d / "retrack.json"),
-                   {})  # fmt: skip
+            inputs = [str(d / "render.mp4"), str(render_input[name])]
+            if job.calibration is not None:  # an input: a new calibration judges again
+                inputs.append(str(job.calibration))
+            submit("step", name, "retrack", run_step, "retrack", name, inputs,
+                   str(d / "retrack.json"), {})  # fmt: skip
     workers = len(client.scheduler_info().get("workers", {}))
     return BatchReport(str(job.path), str(job.output), scheduler or "local", workers,
                        list(results.values()), total, time.perf_counter() - started)  # fmt: skip

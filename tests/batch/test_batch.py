@@ -6,6 +6,7 @@ killed mid-batch; a bad take among good ones; manifests that cannot run."""
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import secrets
@@ -246,6 +247,31 @@ def test_a_changed_setting_redoes_that_step_and_what_follows_only(tmp_path):
     assert rec["settings"]["max_error"] == 0.02 and rec["max_error"] <= 0.02
 
 
+def test_the_judges_calibration_is_an_input_a_new_one_judges_again(cluster, tmp_path):
+    """``[retrack] calibration``: the report names the file and leaves out what it found
+    unseen; a changed calibration redoes the retrack step and nothing before it."""
+    sources = make_takes(tmp_path / "takes", 1, secrets.randbits(32))
+    cal = tmp_path / "cal" / "calibration.json"
+    cal.parent.mkdir()
+    cal.write_text(json.dumps({"channels": {"browInnerUp": {"verdict": "unseen"}}}))
+    manifest = tmp_path / "batch.toml"
+    manifest.write_text(MANIFEST.format(chunk=300).replace("[export]\nformats = [\"json\", "
+                        "\"csv\"]\n", "") + 'calibration = "cal"\n')  # fmt: skip
+    r = batch(manifest, "--scheduler", cluster.address)
+    assert r.returncode == 0, r.stderr[-3000:]
+    report = tmp_path / "out" / sources[0].stem / "retrack.json"
+    d = json.loads(report.read_text())
+    assert d["calibration"] == str(cal.resolve()) and d["unseen"] is not None
+    cal.write_text(json.dumps({"channels": {"browInnerUp": {"verdict": "seen"}}}))
+    again = batch(manifest, "--scheduler", cluster.address)
+    assert again.returncode == 0, again.stderr[-3000:]
+    (t,) = json.loads(again.stdout)["takes"]
+    assert t["steps"] == {"import": "skipped", "bake": "skipped", "simplify": "skipped",
+                          "render": "skipped", "retrack": "done"}  # fmt: skip
+    rec = json.loads(report.with_name("retrack.json.record.json").read_text())
+    assert rec["inputs"]["calibration.json"] == hashlib.sha256(cal.read_bytes()).hexdigest()
+
+
 def test_a_worker_killed_mid_batch_leaves_every_output_complete(tmp_path):
     """A cluster of its own: one worker is killed (SIGKILL) while the takes' frame ranges are
     rendering; the other finishes the batch, and every output is complete and right."""
@@ -310,6 +336,10 @@ def test_a_bad_take_fails_alone_with_its_name(tmp_path):
         ('takes = ["takes/*.fctake"]\n[bake]\n[render]\nsize = [48]\n', "column 'render.size'"),
         ("takes = []\n", "column 'takes': must have at least 1 item"),
         ('takes = ["takes/*.fctake", "other/*.fctake"]\n', "two takes are named"),
+        (
+            'takes = ["takes/*.fctake"]\n[bake]\n[render]\n[retrack]\ncalibration = "no.json"\n',
+            "column 'retrack.calibration': no such calibration 'no.json'",
+        ),
     ],
 )
 def test_a_manifest_that_cannot_run_is_one_line(tmp_path, text, message):

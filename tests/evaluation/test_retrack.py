@@ -11,7 +11,13 @@ import pytest
 from facecast.channels import GAZE_CHANNELS, get_schema
 from facecast.demo.performance import EMOTIONS, prototypes, six_emotions
 from facecast.errors import FacecastError
-from facecast.evaluation.retrack import Label, compare, read_labels, take_labels
+from facecast.evaluation.retrack import (
+    Label,
+    compare,
+    read_calibration,
+    read_labels,
+    take_labels,
+)
 from facecast.frames import FrameBatch
 
 ARKIT = get_schema("arkit52")
@@ -222,6 +228,66 @@ def test_each_segment_keeps_its_prototype_shown_and_read_at_the_apex(performance
     )
 
 
+def test_the_channels_a_calibration_found_unseen_are_left_out_of_a_second_mean(performance):
+    ref, labels = performance
+    fps = 30.0
+    t = np.arange(int(ref.time[-1] * fps) + 1) / fps
+    w = _at(ref, t)  # a tracker that reads every channel exactly
+    blind = ("cheekSquintLeft", "cheekSquintRight", "noseSneerLeft")
+    for name in blind:
+        w[:, ARKIT.index[name]] = 0.02  # but these not at all: a constant reading, r 0
+    rep = compare(_reading(w, fps), ref, fps=fps, labels=labels)
+    n = len(rep.channels)
+    assert set(blind) <= set(rep.channels) and "cheekPuff" not in rep.channels
+    assert rep.mean_r == pytest.approx((n - 3) / n, abs=1e-3)
+    assert rep.mean_r_seen is None and rep.as_dict()["unseen"] is None  # no calibration given
+    # a calibration that also names a channel this take does not move, and misses one it does
+    rep.leave_out(["cheekPuff", "cheekSquintLeft", "cheekSquintRight"], "cal.json")
+    d = rep.as_dict()
+    assert d["unseen"] == ["cheekSquintLeft", "cheekSquintRight"]  # only the moving ones
+    assert d["mean_r_seen"] == pytest.approx((n - 3) / (n - 2), abs=1e-3)  # the sneer stays
+    assert d["calibration"] == "cal.json"
+    rep.leave_out(blind)
+    assert rep.mean_r_seen == pytest.approx(1.0, abs=1e-3)
+    out = printed(rep)
+    assert f"without the 3 the calibration found unseen, mean r over {n - 3} channels 1.000" in (
+        out
+    )
+    assert "(left out: cheekSquintLeft, cheekSquintRight, noseSneerLeft)" in out
+
+
+def _calibration(channels: dict) -> str:
+    return json.dumps({"video": "calibration.mp4", "channels": channels})
+
+
+def test_read_calibration_takes_the_file_or_its_folder_and_names_what_is_wrong(tmp_path):
+    good = {"browInnerUp": {"r": 0.9, "verdict": "seen"},
+            "mouthFrownLeft": {"r": 0.4, "verdict": "faint"},
+            "noseSneerLeft": {"r": 0.0, "verdict": "unseen"},
+            "cheekPuff": {"r": -0.1, "verdict": "unseen"}}  # fmt: skip
+    (tmp_path / "calibration.json").write_text(_calibration(good))
+    assert read_calibration(tmp_path / "calibration.json") == ["noseSneerLeft", "cheekPuff"]
+    assert read_calibration(tmp_path) == ["noseSneerLeft", "cheekPuff"]
+    cases = {
+        "missing.json": (None, "cannot read the calibration", None),
+        "text.json": ("not json {", "not JSON", None),
+        "list.json": ("[1, 2]", "no channels", "channels"),
+        "empty.json": (_calibration({}), "no channels", "channels"),
+        "name.json": (_calibration({"smile": {"verdict": "seen"}}), "'smile' is not", "channels"),
+        "verdict.json": (_calibration({"browInnerUp": {"verdict": "maybe"}}), "'maybe'",
+                         "verdict"),
+        "entry.json": (_calibration({"browInnerUp": 0.9}), "verdict None", "verdict"),
+    }  # fmt: skip
+    for name, (text, message, column) in cases.items():
+        path = tmp_path / name
+        if text is not None:
+            path.write_text(text)
+        with pytest.raises(FacecastError) as e:
+            read_calibration(path)
+        assert e.value.file == str(path) and message in e.value.message, name
+        assert e.value.column == column, name
+
+
 def printed(report) -> str:
     from rich.console import Console
 
@@ -381,12 +447,14 @@ def test_a_video_without_a_face_reports_detected_0(grey):
         (["{video}", "--reference", "{take}", "--model", "{tmp}/no.task"], "{tmp}/no.task"),
         (["{video}", "--reference", "{take}", "--labels", "{tmp}/bad.csv"], "{tmp}/bad.csv"),
         (["{video}", "--reference", "{short}"], "{short}"),
+        (["{video}", "--reference", "{take}", "--calibration", "{tmp}/cal.json"], "{tmp}/cal.json"),
     ],
 )
 def test_bad_input_is_one_line_naming_the_file(grey, tmp_path, args, where):
     video, take = grey
     (tmp_path / "corrupt.mp4").write_bytes(b"\x00\x00\x00\x18ftypmp42" + bytes(range(256)) * 4)
     (tmp_path / "bad.csv").write_text("start,end,emotion\n0,1,boredom\n")
+    (tmp_path / "cal.json").write_text('{"channels": {"browInnerUp": {"verdict": "maybe"}}}')
     from facecast.takes import Take
 
     batch, _ = six_emotions()

@@ -233,6 +233,12 @@ def retrack_cmd(
     model: Path = typer.Option(
         None, "--model", help="Another face_landmarker.task (default: the installed one)."
     ),
+    calibration: Path = typer.Option(
+        None,
+        "--calibration",
+        help="An eval calibrate result (calibration.json or its folder): also the mean r "
+        "without the channels it found unseen.",
+    ),
     as_json: bool = typer.Option(False, "--json", help="The full report as JSON on stdout."),
     quiet: bool = quiet_option(),
 ) -> None:
@@ -243,7 +249,7 @@ def retrack_cmd(
 
     with progress_bar("re-tracking", "frames", quiet or as_json) as update:
         report = retrack(video, reference, model=model, labels=labels, start=start,
-                         progress=update)  # fmt: skip
+                         calibration=calibration, progress=update)  # fmt: skip
     if as_json:
         print(json.dumps(report.as_dict(), indent=1))
         return
@@ -352,6 +358,13 @@ def print_retrack(con: Console, report, title: str | None = None) -> None:
         + ("" if d["gaze_r"] is None else f", gaze (eyeLook) r {d['gaze_r']:.3f}")
         + ("" if d["gaze_r_open"] is None else f" ({d['gaze_r_open']:.3f} with the eyes open)")
     )
+    if d["unseen"] is not None:
+        seen_r = "—" if d["mean_r_seen"] is None else f"{d['mean_r_seen']:.3f}"
+        con.print(
+            f"  without the {len(d['unseen'])} the calibration found unseen, mean r over "
+            f"{len(d['channels']) - len(d['unseen'])} channels {seen_r}"
+            + (f" (left out: {escape(', '.join(d['unseen']))})" if d["unseen"] else "")
+        )
     if d["channels"]:
         worst = sorted(d["channels"].items(), key=lambda kv: kv[1]["r"])
         con.print(

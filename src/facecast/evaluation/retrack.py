@@ -10,6 +10,11 @@ take, both as ARKit weights (the reference converted through the channel tables)
   ``move_threshold`` over the part the video covers), Pearson r and the mean absolute error
   between the tracker's reading and the reference, after the best lag within ±``max_lag`` video
   frames (the lag that maximises r); the mean r over those channels;
+- **over the channels the tracker can see**: given a calibration of the character (``eval
+  calibrate`` on the shapes: :func:`read_calibration`), the mean r again without the moving
+  channels that calibration found *unseen* when each moved alone (``mean_r_seen``; the left-out
+  channels in ``unseen``): what the face shows of the take where this tracker can judge it at
+  all, beside ``mean_r`` over every moving channel;
 - **expression recognition**: for each labelled segment (the take's ``labels`` metadata, which
   the demo writes, or a labels CSV), what the tracker saw at the apex (the mean over the
   segment's frames whose reference expression is at ≥ 90 % of its peak), minus the tracker's
@@ -32,6 +37,7 @@ said so in ``notes``; one that runs past the take's end is not the take that dro
 
 from __future__ import annotations
 
+import json
 import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -53,6 +59,7 @@ __all__ = [
     "Visibility",
     "compare",
     "gaze_weights",
+    "read_calibration",
     "read_labels",
     "retrack_take",
     "take_labels",
@@ -97,6 +104,21 @@ class RetrackReport:
     reference: str | None = None
     model: dict | None = None
     gaze_r_open: float | None = None
+    #: the moving channels a calibration found unseen (left out of ``mean_r_seen``); None
+    #: without a calibration
+    unseen: list[str] | None = None
+    mean_r_seen: float | None = None
+    calibration: str | None = None
+
+    def leave_out(self, unseen, calibration: str | None = None) -> None:
+        """Set ``mean_r_seen``, the mean r without the channels in ``unseen`` (those a
+        calibration found unseen), and ``unseen`` to those of them that move in this take;
+        ``calibration`` names the calibration's file."""
+        blind = set(unseen)
+        self.unseen = [c for c in self.channels if c in blind]
+        rest = [c["r"] for name, c in self.channels.items() if name not in blind]
+        self.mean_r_seen = round(float(np.mean(rest)), 4) if rest else None
+        self.calibration = calibration
 
     @property
     def emotions(self) -> dict[str, str | None]:
@@ -128,6 +150,9 @@ class RetrackReport:
             "mean_r": self.mean_r,
             "gaze_r": self.gaze_r,
             "gaze_r_open": self.gaze_r_open,
+            "mean_r_seen": self.mean_r_seen,
+            "unseen": self.unseen,
+            "calibration": self.calibration,
             "channels": self.channels,
             "emotions": self.emotions,
             "recognised": self.recognised,
@@ -193,6 +218,43 @@ def read_labels(path: str | os.PathLike) -> list[Label]:
         out.append(Label(vals[0], vals[1], emotion))
     if not out:
         raise FacecastError("no labelled segments", file=str(path))
+    return out
+
+
+def read_calibration(path: str | os.PathLike) -> list[str]:
+    """The channels an ``eval calibrate`` run found unseen: its ``calibration.json``, or the
+    folder holding it.
+
+    Raises
+    ------
+    FacecastError
+        Naming the file (and the field) when it is missing, not JSON or not a calibration.
+    """
+    path = Path(path)
+    if path.is_dir():
+        path = path / "calibration.json"
+    try:
+        data = json.loads(path.read_text("utf-8"))
+    except (OSError, UnicodeDecodeError) as e:
+        raise FacecastError(f"cannot read the calibration: {e}", file=str(path)) from None
+    except json.JSONDecodeError as e:
+        raise FacecastError(f"not JSON ({e.msg}, line {e.lineno})", file=str(path)) from None
+    channels = data.get("channels") if isinstance(data, dict) else None
+    if not isinstance(channels, dict) or not channels:
+        raise FacecastError("not an eval calibrate result: no channels", file=str(path),
+                            column="channels")  # fmt: skip
+    known = set(get_schema(_ARKIT).channels)
+    out = []
+    for name, c in channels.items():
+        verdict = c.get("verdict") if isinstance(c, dict) else None
+        if name not in known:
+            raise FacecastError(f"{name!r} is not an ARKit channel", file=str(path),
+                                column="channels")  # fmt: skip
+        if verdict not in ("seen", "faint", "unseen"):
+            raise FacecastError(f"{name}: verdict {verdict!r} is not seen, faint or unseen",
+                                file=str(path), column="verdict")  # fmt: skip
+        if verdict == "unseen":
+            out.append(name)
     return out
 
 
@@ -390,17 +452,20 @@ def retrack_take(
     labels: str | os.PathLike | list[Label] | None = None,
     start: float = 0.0,
     max_lag: int = 5,
+    calibration: str | os.PathLike | None = None,
     progress: Callable[[int, int | None], None] | None = None,
 ) -> RetrackReport:
     """Track every frame of ``video`` and compare with the ``take`` that drove it (named
     ``reference_name`` in errors and the report; ``progress(done, total)`` after each tracked
-    frame). :func:`facecast.pipeline.retrack` takes the take's file.
+    frame); with a ``calibration`` (:func:`read_calibration`), also the mean r over the
+    channels it found the tracker can see. :func:`facecast.pipeline.retrack` takes the take's
+    file.
 
     Raises
     ------
     FacecastError
-        Missing or unreadable video, take, labels or model (naming the file); a take of another
-        length than the video.
+        Missing or unreadable video, take, labels, calibration or model (naming the file); a
+        take of another length than the video.
     """
     from facecast.sources.mediapipe import model_info, read_video
 
@@ -408,6 +473,7 @@ def retrack_take(
         labels = read_labels(labels)
     elif labels is None:
         labels = take_labels(take.meta)
+    unseen = None if calibration is None else read_calibration(calibration)
     info = model_info(model)
     observed = read_video(str(video), model, progress=progress)
     try:
@@ -416,6 +482,8 @@ def retrack_take(
         raise FacecastError(e.message, file=reference_name or None) from None
     if not labels:
         report.notes.append("no labelled segments (give --labels CSV): no emotions judged")
+    if unseen is not None:
+        report.leave_out(unseen, os.fspath(calibration))
     report.video, report.reference, report.model = str(video), reference_name, info
     return report
 
