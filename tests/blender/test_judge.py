@@ -16,11 +16,14 @@ from facecast.pipeline import bake_take
 from facecast.retarget.mapping import DEFAULT_MAPPING
 from facecast.takes import Take
 from tests.blender.conftest import VERSIONS, require_assets, run_code
+from tests.conftest import ROOT
 
 # its module fixtures render and re-track: one xdist worker runs the whole file (make test)
 pytestmark = pytest.mark.xdist_group("judge")
 
 FPS = 15.0
+#: the judge benchmark's calibration on the shapes (benchmarks/calibrate.py --write-readme)
+CALIBRATION = ROOT / "benchmarks" / "calibration-shapes.json"
 
 
 def _performance():
@@ -226,7 +229,8 @@ def test_a_held_out_take_reads_all_six_and_its_eyes_follow(held_out_take):
     gaze r 0.67; with the noise seeded 8 and 9 instead of 7: 0.79 and 0.85 open, 0.66 and 0.68.
     2026-12-21 with the creases drawn (render.CAVITY): 0.73 open, 0.63 (world-space: 0.76,
     0.64). With the teeth crown by crown: 6 of 6, mean r 0.642, fear's margin 0.045; gaze 0.707
-    open, 0.62."""
+    open, 0.62. With the upper incisors lengthened: mean r 0.654, 0.756 without the channels the
+    judge cannot see."""
     python = VERSIONS["4.5"]
     if not python.exists():
         pytest.skip("the bpy 4.5 wheel is not installed (make blender-env)")
@@ -235,13 +239,21 @@ def test_a_held_out_take_reads_all_six_and_its_eyes_follow(held_out_take):
     proc = _cli("render", str(held_out_take), "-o", str(video), "--size", "320x240",
                 python=python)  # fmt: skip
     assert proc.returncode == 0, proc.stderr
-    d = _retrack(video, held_out_take)
+    d = _retrack(video, held_out_take, "--calibration", str(CALIBRATION))
     looks = {k: v for k, v in d["channels"].items() if k.startswith("eyeLook")}
     assert len(looks) == 8 and d["detected"] == 1.0
     assert d["recognised"] == 6 and d["labelled"] == 6, d["emotions"]
     assert d["mean_r"] >= 0.6
     assert d["gaze_r_open"] >= 0.7, looks
     assert d["gaze_r_open"] > d["gaze_r"]  # the blinks cost the whole-take figure
+    # without the moving channels the judge does not see alone on the shapes (the judge
+    # benchmark's calibration): the cheek raise, the lower lip's pull down, the lip press and
+    # the sneer, both sides each. Measured 2026-12-21: mean r 0.654 -> 0.756 over 28 channels
+    # (the issue's target, over every moving channel, is not reached: README)
+    blind = {f"{c}{side}" for c in ("cheekSquint", "mouthLowerDown", "mouthPress", "noseSneer")
+             for side in ("Left", "Right")}  # fmt: skip
+    assert set(d["unseen"]) == blind and d["calibration"] == str(CALIBRATION)
+    assert d["mean_r_seen"] >= 0.72 and d["mean_r_seen"] >= d["mean_r"] + 0.05
 
 
 def test_the_judge_refuses_the_wrong_take_and_says_what_is_short(renders, judged, labelled_take):
