@@ -20,7 +20,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-SIZE = (1400, 1700)
+SIZE = (1400, 1900)
 CROP_X0 = 925  # the sidebar and its tabs
 
 
@@ -80,7 +80,7 @@ def _shoot(site: str, take: str, out: Path, env: dict) -> str | None:
             return log.read_text()[-2000:]
         from PIL import Image
 
-        Image.open(shot).crop((CROP_X0, 85, 1150, 1560)).save(out, optimize=True)
+        Image.open(shot).crop((CROP_X0, 85, 1150, SIZE[1] - 140)).save(out, optimize=True)
     return None
 
 

@@ -481,6 +481,51 @@ class FACECAST_OT_render(_CoreOperator, bpy.types.Operator):
         self.report({"INFO"}, f"rendered {out}")
 
 
+class FACECAST_OT_judge(_CoreOperator, bpy.types.Operator):
+    """Re-track the rendered video with a face tracker (MediaPipe) and compare what it sees with
+    the take: faces detected, how closely each channel follows, the emotions it recognises"""
+
+    bl_idname = "facecast.judge"
+    bl_label = "Judge Video"
+
+    def run(self, context):
+        import json
+
+        from facecast.app import judge_render
+        from facecast.errors import FacecastError
+
+        s = _settings(context)
+        if not s.take_path:
+            raise FacecastError("no take on the board: load or record one, render it, then judge")
+        python = bpy.path.abspath(s.judge_python) if s.judge_python else None
+        try:
+            d = judge_render(bpy.path.abspath(s.render_path), bpy.path.abspath(s.take_path),
+                             python=python)  # fmt: skip
+        except FacecastError as e:
+            if python is None:  # Blender's own Python: say where else the judge can run
+                raise FacecastError(f"{e} (or set Judge Python to a Python that has "
+                                    f"facecast[mediapipe])") from None  # fmt: skip
+            raise
+        keep = ("video", "reference", "frames", "detected", "mean_r", "gaze_r", "gaze_r_open",
+                "channels", "emotions", "recognised", "labelled", "jaccard", "notes")  # fmt: skip
+        s.judge_report = json.dumps({k: d.get(k) for k in keep})
+        self.report({"INFO"}, "; ".join(judge_lines(d)))
+
+
+def judge_lines(d: dict) -> list[str]:
+    """The Render panel's summary of a judgement (short lines: the sidebar is narrow)."""
+    lines = [f"Faces {d['detected']:.0%}"]
+    if d.get("mean_r") is not None:
+        lines.append(f"Mean r {d['mean_r']:.2f} ({len(d['channels'])} ch)")
+    if d.get("gaze_r") is not None:
+        lines.append(f"Gaze r {d['gaze_r']:.2f}")
+    if d.get("labelled"):
+        lines.append(f"Recognised {d['recognised']} of {d['labelled']}")
+        lines += [f"{want} as {got or 'none'}" for want, got in d["emotions"].items()
+                  if got != want.split("#")[0]]  # fmt: skip
+    return lines
+
+
 CLASSES = (
     FACECAST_OT_build_character,
     FACECAST_OT_attach_board,
@@ -498,4 +543,5 @@ CLASSES = (
     FACECAST_OT_gesticon_insert,
     FACECAST_OT_gesticon_save,
     FACECAST_OT_render,
+    FACECAST_OT_judge,
 )

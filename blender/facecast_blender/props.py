@@ -162,6 +162,18 @@ class FacecastSettings(bpy.types.PropertyGroup):
         subtype="FILE_PATH",
         description="The performer's video, shown on the left of the render (needs imageio-ffmpeg)",
     )
+    # the judge (re-tracking the rendered video)
+    judge_python: StringProperty(
+        name="Judge Python",
+        subtype="FILE_PATH",
+        description="A Python with facecast and MediaPipe (pip install 'facecast[mediapipe]', "
+        "e.g. a facecast checkout's .venv/bin/python) that re-tracks the video; empty: "
+        "Blender's own Python, if MediaPipe is installed there",
+    )
+    judge_report: StringProperty(
+        name="Judge report",
+        description="The last judgement of the video, as JSON (the panel shows its summary)",
+    )
 
 
 CLASSES = (FacecastClip, FacecastSettings)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import bpy
 
 from . import runtime
@@ -154,6 +156,14 @@ class FACECAST_PT_render(_Panel, bpy.types.Panel):
         field(col, s, "render_path", "Video")
         field(col, s, "side_video", "Beside")
         col.operator("facecast.render", icon="RENDER_ANIMATION", text="Render Video")
+        field(col, s, "judge_python", "Judge")
+        col.operator("facecast.judge", icon="VIEWZOOM", text="Judge Video")
+        if s.judge_report:
+            from .ops import judge_lines
+
+            box = col.box()
+            for line in judge_lines(json.loads(s.judge_report)):
+                box.label(text=line)
 
 
 CLASSES = (

@@ -9,6 +9,8 @@ call one of these and show the result; neither chains core calls of its own.
   extension's *Re-solve*, ``facecast bake -m``);
 - :func:`blend_take` and :func:`render_take` — a take (or any frame file) as a ``.blend`` or a
   rendered video through the bpy wheel (``facecast blend``, ``facecast render``, the demo);
+- :func:`judge_render` — the judge on a rendered video, in this Python or in another one that
+  has MediaPipe (the extension's *Judge Video*; ``facecast eval retrack``);
 - the rest of the authoring and capture calls are already single calls:
   :func:`facecast.pipeline.bake_take`, :func:`~facecast.pipeline.simplify_take`,
   :func:`facecast.pipeline.retarget_file`, :func:`facecast.sources.record.record`,
@@ -33,6 +35,7 @@ __all__ = [
     "Punch",
     "blend_take",
     "finish_recording",
+    "judge_render",
     "render_take",
     "resolve_take",
 ]
@@ -287,3 +290,58 @@ def calibrate(
     result.video, result.mapping = str(video), mapping
     write_atomic(out / "calibration.json", json.dumps(result.as_dict(), indent=1) + "\n")
     return result
+
+
+#: what a failed ``facecast`` command puts before its one line on stderr (facecast.cli.main)
+_CLI_ERROR = "facecast: error: "
+
+
+def judge_render(
+    video: str | os.PathLike,
+    take: str | os.PathLike,
+    *,
+    python: str | os.PathLike | None = None,
+    calibration: str | os.PathLike | None = None,
+) -> dict:
+    """The judge on a rendered ``video`` of ``take`` (:func:`facecast.pipeline.retrack`): in this
+    Python, or — with ``python``, another Python that has facecast and MediaPipe
+    (``facecast[mediapipe]``; Blender's own seldom has) — as ``python -m facecast eval retrack
+    --json`` there. Returns the report as that command prints it (``RetrackReport.as_dict``).
+
+    Raises
+    ------
+    FacecastError
+        The judge's own error (a missing video or take, no face tracker, ...) as its one line;
+        ``python`` missing, not runnable or without facecast.
+    """
+    if python is None:
+        from facecast.pipeline import retrack
+
+        return retrack(video, take, calibration=calibration).as_dict()
+    import json
+    import subprocess
+
+    exe = Path(python)
+    if not exe.is_file():
+        raise FacecastError("no such Python for the judge", file=str(exe))
+    cmd = [str(exe), "-m", "facecast", "eval", "retrack", os.fspath(video), "--reference",
+           os.fspath(take), "--json", "--quiet"]  # fmt: skip
+    if calibration is not None:
+        cmd += ["--calibration", os.fspath(calibration)]
+    # not Blender's own Python settings: the other Python finds its own packages
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONHOME", "PYTHONPATH")}
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True, env=env)
+    except OSError as e:
+        raise FacecastError(f"cannot run the judge's Python: {e.strerror or e}",
+                            file=str(exe)) from None  # fmt: skip
+    if proc.returncode != 0:
+        lines = [ln.strip() for ln in proc.stderr.splitlines() if ln.strip()]
+        last = lines[-1] if lines else f"exited with code {proc.returncode}"
+        if last.startswith(_CLI_ERROR):
+            raise FacecastError(last.removeprefix(_CLI_ERROR))
+        raise FacecastError(f"the judge's Python failed: {last}", file=str(exe))
+    try:
+        return json.loads(proc.stdout)
+    except json.JSONDecodeError:
+        raise FacecastError("the judge's Python printed no report", file=str(exe)) from None

@@ -152,6 +152,62 @@ def test_the_rig_costs_at_most_ten_percent(judged):
     assert rig["jaccard"] >= 0.85 * direct["jaccard"]
 
 
+#: the extension's Judge Video in the bpy 4.5 wheel's Python: first with Blender's own Python
+#: (which has no MediaPipe here: the operator says so and where else the judge can run), then
+#: with the core environment's Python as the Judge Python; the panel's summary and the report
+JUDGE_IN_BLENDER = r"""
+import json, sys
+import bpy
+import facecast_blender
+from facecast_blender.ops import judge_lines
+facecast_blender.register()
+take, video, python = sys.argv[1:4]
+s = bpy.context.scene.facecast
+s.take_path, s.render_path = take, video
+out = {}
+try:
+    bpy.ops.facecast.judge()
+except RuntimeError as e:  # background Blender turns the ERROR report into this
+    out["own"] = str(e)
+out["own_report"] = s.judge_report
+s.judge_python = python
+s.render_path = video + ".missing.mp4"
+try:
+    bpy.ops.facecast.judge()
+except RuntimeError as e:
+    out["missing"] = str(e)
+s.render_path = video
+out["result"] = sorted(bpy.ops.facecast.judge())
+out["report"] = json.loads(s.judge_report)
+out["lines"] = judge_lines(out["report"])
+facecast_blender.unregister()
+print(json.dumps(out))
+"""
+
+
+def test_the_extension_judges_the_video_in_another_python(renders, judged, labelled_take):
+    """Issue 12's judge from the Blender panel (Render > Judge Video): Blender's Python seldom has
+    MediaPipe, so the operator runs the judge in the Python named in *Judge Python*; what it
+    shows is the report ``facecast eval retrack --json`` gives for the same video (the
+    ``judged`` fixture, run apart)."""
+    out = run_code(VERSIONS["4.5"], JUDGE_IN_BLENDER, labelled_take, renders["rig"], sys.executable)
+    assert "MediaPipe" in out["own"] or "mediapipe" in out["own"], out["own"]
+    assert "Judge Python" in out["own"] and out["own_report"] == ""  # nothing kept
+    assert ".missing.mp4" in out["missing"] and "\n" not in out["missing"].strip()
+    assert out["result"] == ["FINISHED"]
+    want, got = judged["rig"], out["report"]
+    for key in ("frames", "detected", "mean_r", "gaze_r", "recognised", "labelled", "emotions"):
+        assert got[key] == want[key], key
+    missed = [f"{e} as {r}" for e, r in want["emotions"].items() if r != e]
+    assert out["lines"] == [
+        f"Faces {want['detected']:.0%}",
+        f"Mean r {want['mean_r']:.2f} ({len(want['channels'])} ch)",
+        f"Gaze r {want['gaze_r']:.2f}",
+        f"Recognised {want['recognised']} of 6",
+        *missed,
+    ]
+
+
 @pytest.fixture(scope="module")
 def gaze_take(tmp_path_factory):
     """A take in which only the eyes move (±12° pitch, ±18° yaw, 6 s: more than a period of

@@ -475,3 +475,36 @@ def test_bad_input_is_one_line_naming_the_file(grey, tmp_path, args, where):
     assert len(lines) == 1 and fill(where) in lines[0], proc.stderr
     assert "Traceback" not in proc.stderr and not proc.stdout
     assert sorted(p.name for p in tmp_path.iterdir()) == before  # nothing written
+
+
+def test_the_judge_runs_here_or_in_another_python_and_says_what_is_wrong(grey, tmp_path):
+    """``facecast.app.judge_render`` (the extension's *Judge Video*): in this Python, or in
+    another one that has facecast and MediaPipe, the same report; the other Python's failures as
+    one line."""
+    import shutil
+    import sys
+
+    from facecast.app import judge_render
+
+    video, take = grey
+    here = judge_render(video, take)
+    there = judge_render(video, take, python=sys.executable)
+    assert here["frames"] == there["frames"] == 30 and here["detected"] == there["detected"] == 0
+    assert set(here) == set(there) and here["labelled"] == there["labelled"] == 6
+    with pytest.raises(FacecastError) as e:  # the judge's own error, without the CLI's prefix
+        judge_render(tmp_path / "none.mp4", take, python=sys.executable)
+    assert str(e.value) == f"{tmp_path / 'none.mp4'}: no such video"
+    with pytest.raises(FacecastError) as e:
+        judge_render(video, take, python=tmp_path / "python")
+    assert e.value.file == str(tmp_path / "python") and "no such Python" in e.value.message
+    bare = shutil.which("python3", path="/usr/bin:/bin")  # the system's, without facecast
+    if bare and subprocess_fails(bare, "import facecast"):
+        with pytest.raises(FacecastError) as e:
+            judge_render(video, take, python=bare)
+        assert "No module named facecast" in e.value.message and e.value.file == bare
+
+
+def subprocess_fails(python: str, code: str) -> bool:
+    import subprocess
+
+    return subprocess.run([python, "-c", code], capture_output=True).returncode != 0
