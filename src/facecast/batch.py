@@ -156,13 +156,16 @@ def read_manifest(path: str | os.PathLike) -> Job:
             takes[name] = p.resolve()
     calibration = None
     if m.retrack is not None and m.retrack.calibration is not None:
-        calibration = base / m.retrack.calibration
-        if calibration.is_dir():
-            calibration = calibration / "calibration.json"
+        from facecast.evaluation.retrack import calibration_file, read_calibration
+
+        calibration = calibration_file(base / m.retrack.calibration).resolve()
         if not calibration.is_file():
             raise BatchError(f"no such calibration {m.retrack.calibration!r}", file=shown,
                              column="retrack.calibration")  # fmt: skip
-        calibration = calibration.resolve()
+        try:  # a calibration that cannot be read fails here, before anything runs
+            read_calibration(calibration)
+        except FacecastError as e:
+            raise BatchError(str(e), file=shown, column="retrack.calibration") from None
     return Job(m, Path(path).resolve(), base / m.output, takes, calibration)
 
 

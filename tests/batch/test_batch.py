@@ -340,15 +340,22 @@ def test_a_bad_take_fails_alone_with_its_name(tmp_path):
             'takes = ["takes/*.fctake"]\n[bake]\n[render]\n[retrack]\ncalibration = "no.json"\n',
             "column 'retrack.calibration': no such calibration 'no.json'",
         ),
+        (
+            'takes = ["takes/*.fctake"]\n[bake]\n[render]\n[retrack]\ncalibration = "bad.json"\n',
+            "column 'retrack.calibration': ",  # and the calibration's own line: below
+        ),
     ],
 )
 def test_a_manifest_that_cannot_run_is_one_line(tmp_path, text, message):
     make_takes(tmp_path / "takes", 1, 3)
     make_takes(tmp_path / "other", 1, 4)
+    (tmp_path / "bad.json").write_text('{"channels": {"smile": {"verdict": "seen"}}}')
     manifest = tmp_path / "batch.toml"
     manifest.write_text(text)
     r = subprocess.run([sys.executable, "-m", "facecast", "batch", str(manifest)],
                        capture_output=True, text=True)  # fmt: skip
     assert r.returncode == 1 and "Traceback" not in r.stderr
     assert message in r.stderr and str(manifest) in r.stderr
+    if "bad.json" in text:  # the calibration is read before anything runs: what is wrong in it
+        assert "bad.json" in r.stderr and "'smile' is not an ARKit channel" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and not (tmp_path / "out").exists()

@@ -57,6 +57,7 @@ __all__ = [
     "Label",
     "RetrackReport",
     "Visibility",
+    "calibration_file",
     "compare",
     "gaze_weights",
     "read_calibration",
@@ -221,6 +222,13 @@ def read_labels(path: str | os.PathLike) -> list[Label]:
     return out
 
 
+def calibration_file(path: str | os.PathLike) -> Path:
+    """An ``eval calibrate`` result's file: ``path``, or the ``calibration.json`` in it when it is
+    the folder ``eval calibrate`` wrote."""
+    path = Path(path)
+    return path / "calibration.json" if path.is_dir() else path
+
+
 def read_calibration(path: str | os.PathLike) -> list[str]:
     """The channels an ``eval calibrate`` run found unseen: its ``calibration.json``, or the
     folder holding it.
@@ -230,9 +238,7 @@ def read_calibration(path: str | os.PathLike) -> list[str]:
     FacecastError
         Naming the file (and the field) when it is missing, not JSON or not a calibration.
     """
-    path = Path(path)
-    if path.is_dir():
-        path = path / "calibration.json"
+    path = calibration_file(path)
     try:
         data = json.loads(path.read_text("utf-8"))
     except (OSError, UnicodeDecodeError) as e:
