@@ -498,16 +498,18 @@ class FACECAST_OT_judge(_CoreOperator, bpy.types.Operator):
         if not s.take_path:
             raise FacecastError("no take on the board: load or record one, render it, then judge")
         python = bpy.path.abspath(s.judge_python) if s.judge_python else None
+        cal = bpy.path.abspath(s.judge_calibration) if s.judge_calibration else None
         try:
             d = judge_render(bpy.path.abspath(s.render_path), bpy.path.abspath(s.take_path),
-                             python=python)  # fmt: skip
+                             python=python, calibration=cal)  # fmt: skip
         except FacecastError as e:
             if python is None:  # Blender's own Python: say where else the judge can run
                 raise FacecastError(f"{e} (or set Judge Python to a Python that has "
                                     f"facecast[mediapipe])") from None  # fmt: skip
             raise
-        keep = ("video", "reference", "frames", "detected", "mean_r", "gaze_r", "gaze_r_open",
-                "channels", "emotions", "recognised", "labelled", "jaccard", "notes")  # fmt: skip
+        keep = ("video", "reference", "frames", "detected", "mean_r", "mean_r_seen", "unseen",
+                "gaze_r", "gaze_r_open", "channels", "emotions", "recognised", "labelled",
+                "jaccard", "notes")  # fmt: skip
         s.judge_report = json.dumps({k: d.get(k) for k in keep})
         self.report({"INFO"}, "; ".join(judge_lines(d)))
 
@@ -517,6 +519,8 @@ def judge_lines(d: dict) -> list[str]:
     lines = [f"Faces {d['detected']:.0%}"]
     if d.get("mean_r") is not None:
         lines.append(f"Mean r {d['mean_r']:.2f} ({len(d['channels'])} ch)")
+    if d.get("mean_r_seen") is not None:  # with a calibration: without what the judge cannot see
+        lines.append(f"Seen r {d['mean_r_seen']:.2f} ({len(d['channels']) - len(d['unseen'])} ch)")
     if d.get("gaze_r") is not None:
         lines.append(f"Gaze r {d['gaze_r']:.2f}")
     if d.get("labelled"):

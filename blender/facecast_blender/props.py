@@ -170,6 +170,12 @@ class FacecastSettings(bpy.types.PropertyGroup):
         "e.g. a facecast checkout's .venv/bin/python) that re-tracks the video; empty: "
         "Blender's own Python, if MediaPipe is installed there",
     )
+    judge_calibration: StringProperty(
+        name="Judge calibration",
+        subtype="FILE_PATH",
+        description="An eval calibrate result of this character (calibration.json): the judge "
+        "also gives mean r without the channels it found the tracker cannot see (optional)",
+    )
     judge_report: StringProperty(
         name="Judge report",
         description="The last judgement of the video, as JSON (the panel shows its summary)",

@@ -157,6 +157,7 @@ class FACECAST_PT_render(_Panel, bpy.types.Panel):
         field(col, s, "side_video", "Beside")
         col.operator("facecast.render", icon="RENDER_ANIMATION", text="Render Video")
         field(col, s, "judge_python", "Judge")
+        field(col, s, "judge_calibration", "Visibility")
         col.operator("facecast.judge", icon="VIEWZOOM", text="Judge Video")
         if s.judge_report:
             from .ops import judge_lines

@@ -161,7 +161,7 @@ import bpy
 import facecast_blender
 from facecast_blender.ops import judge_lines
 facecast_blender.register()
-take, video, python = sys.argv[1:4]
+take, video, python, calibration = sys.argv[1:5]
 s = bpy.context.scene.facecast
 s.take_path, s.render_path = take, video
 out = {}
@@ -180,6 +180,10 @@ s.render_path = video
 out["result"] = sorted(bpy.ops.facecast.judge())
 out["report"] = json.loads(s.judge_report)
 out["lines"] = judge_lines(out["report"])
+s.judge_calibration = calibration
+bpy.ops.facecast.judge()
+out["calibrated"] = json.loads(s.judge_report)
+out["calibrated_lines"] = judge_lines(out["calibrated"])
 facecast_blender.unregister()
 print(json.dumps(out))
 """
@@ -190,7 +194,8 @@ def test_the_extension_judges_the_video_in_another_python(renders, judged, label
     MediaPipe, so the operator runs the judge in the Python named in *Judge Python*; what it
     shows is the report ``facecast eval retrack --json`` gives for the same video (the
     ``judged`` fixture, run apart)."""
-    out = run_code(VERSIONS["4.5"], JUDGE_IN_BLENDER, labelled_take, renders["rig"], sys.executable)
+    out = run_code(VERSIONS["4.5"], JUDGE_IN_BLENDER, labelled_take, renders["rig"], sys.executable,
+                   CALIBRATION)  # fmt: skip
     assert "MediaPipe" in out["own"] or "mediapipe" in out["own"], out["own"]
     assert "Judge Python" in out["own"] and out["own_report"] == ""  # nothing kept
     assert ".missing.mp4" in out["missing"] and "\n" not in out["missing"].strip()
@@ -206,6 +211,12 @@ def test_the_extension_judges_the_video_in_another_python(renders, judged, label
         f"Recognised {want['recognised']} of 6",
         *missed,
     ]
+    # with the judge benchmark's calibration: also mean r without what the judge cannot see
+    seen = _retrack(renders["rig"], labelled_take, "--calibration", str(CALIBRATION))
+    got = out["calibrated"]
+    assert got["mean_r_seen"] == seen["mean_r_seen"] and got["unseen"] == seen["unseen"]
+    n = len(seen["channels"]) - len(seen["unseen"])
+    assert f"Seen r {seen['mean_r_seen']:.2f} ({n} ch)" == out["calibrated_lines"][2]
 
 
 @pytest.fixture(scope="module")
