@@ -72,6 +72,8 @@ LEVELS = 6
 #: A reference eyeBlink at or above this closes the eye for the open-eyed gaze figure (the frames
 #: within two video frames of it are left out too).
 BLINK_CLOSED = 0.1
+#: a calibration's verdicts on a channel (:func:`visibility`; :func:`read_calibration` reads them)
+VERDICTS = ("seen", "faint", "unseen")
 _ARKIT = "arkit52"
 
 
@@ -256,7 +258,7 @@ def read_calibration(path: str | os.PathLike) -> list[str]:
         if name not in known:
             raise FacecastError(f"{name!r} is not an ARKit channel", file=str(path),
                                 column="channels")  # fmt: skip
-        if verdict not in ("seen", "faint", "unseen"):
+        if verdict not in VERDICTS:
             raise FacecastError(f"{name}: verdict {verdict!r} is not seen, faint or unseen",
                                 file=str(path), column="verdict")  # fmt: skip
         if verdict == "unseen":
@@ -523,9 +525,7 @@ class Visibility:
             "frames": self.frames,
             "detected": self.detected,
             "channels": self.channels,
-            "seen": self.verdicts("seen"),
-            "faint": self.verdicts("faint"),
-            "unseen": self.verdicts("unseen"),
+            **{v: self.verdicts(v) for v in VERDICTS},
             "notes": self.notes,
         }
 
