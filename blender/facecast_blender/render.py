@@ -7,7 +7,9 @@ extension zip carries no ffmpeg binary); optionally beside the performer's video
 from __future__ import annotations
 
 import os
+import shutil
 import tempfile
+import time
 from pathlib import Path
 
 import bpy
@@ -236,8 +238,6 @@ def render_sequence(scene, folder: str, engine: str = "workbench", size=(640, 48
     The frames are written beside ``folder`` and moved in when all are done, so a failed render
     leaves no partial sequence; an existing ``folder`` is replaced only when it holds nothing
     but an earlier sequence."""
-    import shutil
-
     out = Path(folder)
     if not out.parent.is_dir():
         raise FacecastError(f"{out.parent}: the output folder does not exist")
@@ -270,86 +270,157 @@ def _imageio_ffmpeg() -> bool:
     return True
 
 
-def render_movie(scene, output: Path, engine: str, size, progress=None, samples=None) -> Path:
-    """Render the scene range straight into ``output``, an H.264 MP4 (CRF 20, yuv420p) written
-    by Blender's FFmpeg; the scene's output settings are restored after."""
-    if size[0] % 2 or size[1] % 2:
-        raise FacecastError(f"H.264 needs an even width and height (not {size[0]}x{size[1]})")
-    set_engine(scene, engine)
-    set_samples(scene, engine, samples)
-    if scene.camera is None:
-        frame_face(scene)
-    r, im = scene.render, scene.render.image_settings
-    saved = (r.resolution_x, r.resolution_y, r.resolution_percentage, r.filepath,
-             r.use_file_extension, im.file_format)  # fmt: skip
-    total = scene.frame_end - scene.frame_start + 1
-    done = []
+#: who encodes a video: ``ffmpeg`` (imageio-ffmpeg's binary, from PNG frames), ``blender``
+#: (Blender's FFmpeg output), or ``auto``: the first where it is installed, else the second
+ENCODERS = ("auto", "ffmpeg", "blender")
 
-    def after_frame(*_):
-        done.append(1)
-        if progress is not None:
-            progress(len(done), total)
 
-    r.resolution_x, r.resolution_y = size
-    r.resolution_percentage = 100
-    media = getattr(im, "media_type", None)  # 5.0: a video is a media type of its own
-    if media is not None:
-        im.media_type = "VIDEO"
-    im.file_format = "FFMPEG"
-    ff = r.ffmpeg
-    ff.format, ff.codec = "MPEG4", "H264"
-    ff.constant_rate_factor, ff.ffmpeg_preset = "HIGH", "GOOD"
-    ff.audio_codec = "NONE"
-    r.filepath, r.use_file_extension = str(output), False
-    bpy.app.handlers.render_post.append(after_frame)
-    try:
-        bpy.ops.render.render(animation=True)
-    finally:  # a handler left behind keeps Blender from exiting
-        bpy.app.handlers.render_post.remove(after_frame)
+class VideoRender:
+    """One render of the scene range to an MP4, in steps. :meth:`start` launches Blender's
+    animation render: with ``invoke``, as the interface's render job (Blender stays live, shows
+    the job's progress in its status bar and stops it at Esc) and returns at once; else it
+    returns when every frame is done. :meth:`finish` once it has ended, :meth:`close` always.
+    ``progress(done, total)`` is called after each frame; :attr:`done`, :attr:`total` and
+    :meth:`seconds_left` are for a caller that polls.
+
+    The frames go to Blender's FFmpeg output (``encoder`` ``blender``), or as PNG into a
+    temporary folder for imageio-ffmpeg's binary (``ffmpeg``, the only one that puts a video
+    beside); the MP4 is written beside ``output`` and moved in when every frame is there, so a
+    failed or stopped render leaves nothing under its name, and the scene's output settings are
+    restored."""
+
+    def __init__(
+        self, scene, output: str, engine: str = "workbench", size=(640, 480),
+        side_video: str | None = None, progress=None, samples=None, encoder: str = "auto",
+    ) -> None:  # fmt: skip
+        out = Path(output)
+        if not out.parent.is_dir():
+            raise FacecastError(f"{out.parent}: the output folder does not exist")
+        if encoder not in ENCODERS:
+            raise FacecastError(f"unknown encoder {encoder!r} ({', '.join(ENCODERS)})")
+        if encoder == "auto":
+            encoder = "ffmpeg" if side_video or _imageio_ffmpeg() or not has_ffmpeg() else "blender"
+        if encoder == "ffmpeg" and not _imageio_ffmpeg():
+            why = "beside a video " if side_video else ""
+            raise FacecastError(f"rendering {why}needs imageio-ffmpeg (pip install imageio-ffmpeg)")
+        if encoder == "blender" and (side_video or not has_ffmpeg()):
+            why = "cannot put a video beside" if side_video else "has no FFmpeg output"
+            raise FacecastError(f"this Blender {why}: install imageio-ffmpeg")
+        self.own = encoder == "blender"
+        if self.own and (size[0] % 2 or size[1] % 2):
+            raise FacecastError(f"H.264 needs an even width and height (not {size[0]}x{size[1]})")
+        self.scene, self.out, self.engine, self.size = scene, out, engine, tuple(size)
+        self.side_video, self.samples, self._progress = side_video, samples, progress
+        self.part = out.with_name(f".{out.name}.part{out.suffix}")
+        self.total = scene.frame_end - scene.frame_start + 1
+        self.times: list[float] = []  # seconds from the start to the end of each frame
+        self._tmp: Path | None = None
+        self._saved = None
+        self._t0 = 0.0
+
+    @property
+    def done(self) -> int:
+        return len(self.times)
+
+    def seconds_left(self) -> float | None:
+        """The time the frames still to render will take at the pace so far (None before the
+        first frame)."""
+        if not self.times:
+            return None
+        return self.times[-1] / len(self.times) * (self.total - len(self.times))
+
+    @staticmethod
+    def running() -> bool:
+        """Whether Blender's render job is still running (after ``start(invoke=True)``)."""
+        return bpy.app.is_job_running("RENDER")
+
+    def start(self, invoke: bool = False) -> None:
+        scene = self.scene
+        set_engine(scene, self.engine)
+        set_samples(scene, self.engine, self.samples)
+        if scene.camera is None:
+            frame_face(scene)
+        r, im = scene.render, scene.render.image_settings
+        media = getattr(im, "media_type", None)  # 5.0: a video is a media type of its own
+        self._saved = (r.resolution_x, r.resolution_y, r.resolution_percentage, r.filepath,
+                       r.use_file_extension, im.file_format, media)  # fmt: skip
+        r.resolution_x, r.resolution_y = self.size
+        r.resolution_percentage = 100
+        if self.engine == "workbench":  # the painted skin, brows, lips and eyes (colour attributes)
+            scene.display.shading.color_type = "VERTEX"
+        if self.engine == "cycles":
+            scene.cycles.device = "CPU"
+        if self.own:
+            if media is not None:
+                im.media_type = "VIDEO"
+            im.file_format = "FFMPEG"
+            ff = r.ffmpeg
+            ff.format, ff.codec = "MPEG4", "H264"
+            ff.constant_rate_factor, ff.ffmpeg_preset = "HIGH", "GOOD"
+            ff.audio_codec = "NONE"
+            r.filepath, r.use_file_extension = str(self.part), False
+        else:
+            if media is not None:
+                im.media_type = "IMAGE"
+            im.file_format = "PNG"
+            self._tmp = Path(tempfile.mkdtemp(prefix="facecast-render-"))
+            r.filepath, r.use_file_extension = str(self._tmp / "frame_######"), True
+        bpy.app.handlers.render_post.append(self._after_frame)
+        self._t0 = time.monotonic()
+        bpy.ops.render.render("INVOKE_DEFAULT" if invoke else "EXEC_DEFAULT", animation=True)
+
+    def _after_frame(self, *_) -> None:
+        self.times.append(time.monotonic() - self._t0)
+        if self._progress is not None:
+            self._progress(len(self.times), self.total)
+
+    def finish(self) -> Path:
+        """The MP4 under its name, once the render has ended; raises if a frame is missing (the
+        render failed or was stopped)."""
+        self._restore()
+        frames = [] if self._tmp is None else sorted(self._tmp.glob("frame_*.png"))
+        made = self.part.exists() if self.own else len(frames) == self.total
+        if self.done != self.total or not made:
+            raise FacecastError(f"{self.out}: the render stopped after {self.done} of "
+                                f"{self.total} frames; nothing was written")  # fmt: skip
+        if not self.own:
+            scene = self.scene
+            encode_frames(frames, scene.render.fps / scene.render.fps_base, self.part,
+                          self.side_video)  # fmt: skip
+        os.replace(self.part, self.out)  # nothing half-written under the final name
+        return self.out
+
+    def close(self) -> None:
+        """The scene's settings back, the frames and any partial MP4 removed (again is harmless)."""
+        self._restore()
+        self.part.unlink(missing_ok=True)
+        if self._tmp is not None:
+            shutil.rmtree(self._tmp, ignore_errors=True)
+
+    def _restore(self) -> None:
+        if self._after_frame in bpy.app.handlers.render_post:  # one left keeps Blender running
+            bpy.app.handlers.render_post.remove(self._after_frame)
+        if self._saved is None:
+            return
+        r, im = self.scene.render, self.scene.render.image_settings
+        *saved, media = self._saved
         if media is not None:
             im.media_type = media
         (r.resolution_x, r.resolution_y, r.resolution_percentage, r.filepath,
          r.use_file_extension, im.file_format) = saved  # fmt: skip
-    if len(done) != total or not output.exists():
-        raise FacecastError(f"{output}: Blender rendered {len(done)} of {total} frames")
-    return output
-
-
-#: who encodes a video: ``ffmpeg`` (imageio-ffmpeg's binary, from PNG frames), ``blender``
-#: (Blender's FFmpeg output), or ``auto``: the first where it is installed, else the second
-ENCODERS = ("auto", "ffmpeg", "blender")
+        self._saved = None
 
 
 def render_video(
     scene, output: str, engine: str = "workbench", size=(640, 480), side_video: str | None = None,
     progress=None, samples=None, encoder: str = "auto",
 ) -> Path:  # fmt: skip
-    """Render the scene range to ``output`` (.mp4); ``progress(done, total)`` after each frame;
-    ``encoder`` one of :data:`ENCODERS` (a side video needs ``ffmpeg``)."""
-    out = Path(output)
-    if not out.parent.is_dir():
-        raise FacecastError(f"{out.parent}: the output folder does not exist")
-    if encoder not in ENCODERS:
-        raise FacecastError(f"unknown encoder {encoder!r} ({', '.join(ENCODERS)})")
-    if encoder == "auto":
-        encoder = "ffmpeg" if side_video or _imageio_ffmpeg() or not has_ffmpeg() else "blender"
-    if encoder == "ffmpeg" and not _imageio_ffmpeg():
-        why = "beside a video " if side_video else ""
-        raise FacecastError(f"rendering {why}needs imageio-ffmpeg (pip install imageio-ffmpeg)")
-    if encoder == "blender" and (side_video or not has_ffmpeg()):
-        why = "cannot put a video beside" if side_video else "has no FFmpeg output"
-        raise FacecastError(f"this Blender {why}: install imageio-ffmpeg")
-    own = encoder == "blender"
-    part = out.with_name(f".{out.name}.part{out.suffix}")
+    """Render the scene range to ``output`` (.mp4) and return when it is written (the steps of
+    :class:`VideoRender`, which takes the same arguments); ``encoder`` one of :data:`ENCODERS`
+    (a side video needs ``ffmpeg``)."""
+    job = VideoRender(scene, output, engine, size, side_video, progress, samples, encoder)
     try:
-        if own:
-            render_movie(scene, part, engine, size, progress, samples)
-        else:
-            with tempfile.TemporaryDirectory(prefix="facecast-render-") as tmp:
-                render_frames(scene, Path(tmp), engine, size, progress=progress, samples=samples)
-                fps = scene.render.fps / scene.render.fps_base
-                encode_frames(Path(tmp), fps, part, side_video)
-        os.replace(part, out)  # nothing half-written under the final name
+        job.start()
+        return job.finish()
     finally:
-        part.unlink(missing_ok=True)
-    return out
+        job.close()
