@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import os
 import tempfile
+import threading
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -302,22 +303,29 @@ def judge_render(
     *,
     python: str | os.PathLike | None = None,
     calibration: str | os.PathLike | None = None,
+    stop: threading.Event | None = None,
 ) -> dict:
     """The judge on a rendered ``video`` of ``take`` (:func:`facecast.pipeline.retrack`): in this
     Python, or — with ``python``, another Python that has facecast and MediaPipe
     (``facecast[mediapipe]``; Blender's own seldom has) — as ``python -m facecast eval retrack
     --json`` there. Returns the report as that command prints it (``RetrackReport.as_dict``).
+    ``stop``, set from another thread, ends the judging early (the other Python is stopped).
 
     Raises
     ------
     FacecastError
         The judge's own error (a missing video or take, no face tracker, ...) as its one line;
-        ``python`` missing, not runnable or without facecast.
+        ``python`` missing, not runnable or without facecast; "judging stopped" after ``stop``.
     """
+    stopped = FacecastError("judging stopped")
     if python is None:
         from facecast.pipeline import retrack
 
-        return retrack(video, take, calibration=calibration).as_dict()
+        def check(*_):
+            if stop is not None and stop.is_set():
+                raise stopped
+
+        return retrack(video, take, calibration=calibration, progress=check).as_dict()
     import json
     import subprocess
 
@@ -331,17 +339,28 @@ def judge_render(
     # not Blender's own Python settings: the other Python finds its own packages
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONHOME", "PYTHONPATH")}
     try:
-        proc = subprocess.run(cmd, capture_output=True, text=True, env=env)
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                env=env)  # fmt: skip
     except OSError as e:
         raise FacecastError(f"cannot run the judge's Python: {e.strerror or e}",
                             file=str(exe)) from None  # fmt: skip
+    with proc:
+        while True:
+            try:
+                stdout, stderr = proc.communicate(timeout=0.2)
+                break
+            except subprocess.TimeoutExpired:
+                if stop is not None and stop.is_set():
+                    proc.kill()
+                    proc.communicate()
+                    raise stopped from None
     if proc.returncode != 0:
-        lines = [ln.strip() for ln in proc.stderr.splitlines() if ln.strip()]
+        lines = [ln.strip() for ln in stderr.splitlines() if ln.strip()]
         last = lines[-1] if lines else f"exited with code {proc.returncode}"
         if last.startswith(_CLI_ERROR):
             raise FacecastError(last.removeprefix(_CLI_ERROR))
         raise FacecastError(f"the judge's Python failed: {last}", file=str(exe))
     try:
-        return json.loads(proc.stdout)
+        return json.loads(stdout)
     except json.JSONDecodeError:
         raise FacecastError("the judge's Python printed no report", file=str(exe)) from None

@@ -504,6 +504,35 @@ def test_the_judge_runs_here_or_in_another_python_and_says_what_is_wrong(grey, t
         assert "No module named facecast" in e.value.message and e.value.file == bare
 
 
+def test_the_judge_stops_when_asked_here_and_in_another_python(grey):
+    """``judge_render``'s ``stop`` (the extension's Esc): set from another thread while it
+    runs, the judging ends with "judging stopped" long before the video is judged, in this
+    Python and in another (whose process is killed, not left running)."""
+    import sys
+    import threading
+    import time
+
+    from facecast.app import judge_render
+
+    video, take = grey
+    for python in (None, sys.executable):
+        t = time.monotonic()
+        judge_render(video, take, python=python)
+        whole = time.monotonic() - t
+        stop = threading.Event()
+        stop.set()  # asked before the first frame: nothing is judged
+        t = time.monotonic()
+        with pytest.raises(FacecastError, match=r"^judging stopped$"):
+            judge_render(video, take, python=python, stop=stop)
+        assert time.monotonic() - t < whole, python  # ended early, not after the whole video
+    stop = threading.Event()  # asked while the other Python runs (it starts in about 2 s)
+    threading.Timer(0.5, stop.set).start()
+    t = time.monotonic()
+    with pytest.raises(FacecastError, match=r"^judging stopped$"):
+        judge_render(video, take, python=sys.executable, stop=stop)
+    assert time.monotonic() - t < whole
+
+
 def subprocess_fails(python: str, code: str) -> bool:
     import subprocess
 
