@@ -47,12 +47,16 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff format --check src tests benchmarks tools blender
 
 # Debian's packages the tests use, as root, in one apt run: Chromium for the browser tests
-# (Playwright drives it; it never downloads a browser) and PostgreSQL's server binaries for the
-# shared Gesticon (the tests start a throwaway cluster of their own; no system cluster is started).
+# (Playwright drives it; it never downloads a browser), PostgreSQL's server binaries for the
+# shared Gesticon (the tests start a throwaway cluster of their own; no system cluster is
+# started), and a GUI Blender (Debian's 3.4) with Xvfb and xdotool for the extension's panel as
+# it runs beside the interface (tests/blender/test_gui_jobs.py) and make docs' panel screenshot.
 PG_INITDB := $(firstword $(wildcard /usr/lib/postgresql/*/bin/initdb))
 debian-packages:
 	@missing=""; command -v chromium >/dev/null 2>&1 || missing="chromium"; \
 	[ -n "$(PG_INITDB)" ] || missing="$$missing postgresql"; \
+	for t in blender:blender Xvfb:xvfb xdotool:xdotool; do \
+		command -v $${t%%:*} >/dev/null 2>&1 || missing="$$missing $${t#*:}"; done; \
 	[ -z "$$missing" ] || { \
 		if [ "$$(id -u)" = 0 ]; then \
 			apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing >/dev/null; \
@@ -104,11 +108,9 @@ $(ADDON): $(STAMP) $(BLENDER_STAMP) $(BLENDER42_STAMP) pyproject.toml $(wildcard
 
 # The README's pictures: a frame rendered headless through the bpy wheel, and the panels drawn
 # by a GUI Blender under Xvfb (Debian's blender, xvfb and xdotool, installed as root).
-docs: $(STAMP) blender-env
+docs: $(STAMP) blender-env debian-packages
 	@command -v blender >/dev/null && command -v Xvfb >/dev/null && command -v xdotool >/dev/null || { \
-		if [ "$$(id -u)" = 0 ]; then \
-			apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq blender xvfb xdotool >/dev/null; \
-		else echo "make docs needs blender, xvfb and xdotool (apt) to draw the panels"; exit 1; fi; }
+		echo "make docs needs blender, xvfb and xdotool (apt) to draw the panels"; exit 1; }
 	$(PY) tools/docs_images.py
 
 test:

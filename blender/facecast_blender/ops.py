@@ -464,34 +464,200 @@ class FACECAST_OT_gesticon_save(_CoreOperator, bpy.types.Operator):
         self.report({"INFO"}, f"clip {clip_id} saved")
 
 
-class FACECAST_OT_render(_CoreOperator, bpy.types.Operator):
-    """Render the take to a video (optionally beside the performer's video)"""
+class _Beside:
+    """Mixin for an operator whose work runs beside Blender's interface. ``invoke`` (a click in
+    the panel) starts it with ``begin(context)``, a work object with ``running()``,
+    ``status()`` (a short line for the Render panel), ``stop()``, ``end()`` (its report line,
+    once it is no longer running) and ``close()``; a timer polls it and the panel shows its
+    status. Esc stops it. Without a window (scripts, Blender in the background) the operator
+    runs to the end in ``execute`` instead. One such work at a time."""
+
+    _work = None
+    _timer = None
+
+    def invoke(self, context, event):
+        if context.window is None:
+            return self.execute(context)
+        if _busy[0] is not None:
+            self.report({"ERROR"}, f"{_busy[0]} is still running")
+            return {"CANCELLED"}
+        try:
+            self._work = self.begin(context)
+        except _core_errors() as e:
+            return _report_error(self, e)
+        _busy[0] = self.bl_label
+        _settings(context).job_status = self._work.status()
+        wm = context.window_manager
+        self._timer = wm.event_timer_add(0.25, window=context.window)
+        wm.modal_handler_add(self)
+        return {"RUNNING_MODAL"}
+
+    def modal(self, context, event):
+        if event.type == "ESC" and event.value == "PRESS":
+            self._work.stop()
+            return {"PASS_THROUGH"}  # Blender's render job stops at Esc too
+        if event.type != "TIMER":
+            return {"PASS_THROUGH"}
+        s = _settings(context)
+        running = self._work.running()
+        s.job_status = self._work.status()
+        _redraw(context)
+        if running:
+            return {"PASS_THROUGH"}
+        context.window_manager.event_timer_remove(self._timer)
+        _busy[0] = None
+        try:
+            line = self._work.end()
+        except _core_errors() as e:
+            s.job_status = str(e)
+            return _report_error(self, e)
+        finally:
+            self._work.close()
+        s.job_status = self._work.status()
+        self.report({"INFO"}, line)
+        _redraw(context)
+        return {"FINISHED"}
+
+    def cancel(self, context):  # Blender ends the operator (a file loaded, the window closed)
+        context.window_manager.event_timer_remove(self._timer)
+        _busy[0] = None
+        self._work.stop()
+        self._work.close()
+
+
+#: The label of the operator whose work is running beside the interface, if one is.
+_busy: list[str | None] = [None]
+
+
+def running_job() -> str | None:
+    """Render Video or Judge Video while it runs beside the interface, else None."""
+    return _busy[0]
+
+
+def _redraw(context) -> None:
+    for area in context.screen.areas if context.screen else ():
+        if area.type == "VIEW_3D":
+            area.tag_redraw()
+
+
+def _clock(seconds: float) -> str:
+    m, s = divmod(round(seconds), 60)
+    return f"{m}:{s:02d}"
+
+
+class _RenderWork:
+    """Render Video beside the interface: Blender's own render job (its window, the status
+    bar's progress, Esc), the panel showing the frames done and the time left."""
+
+    def __init__(self, job) -> None:
+        self.job, self.out = job, None
+        job.start(invoke=True)
+
+    def running(self) -> bool:
+        return self.job.running()
+
+    def status(self) -> str:
+        j = self.job
+        if self.out is not None:
+            return f"Rendered {self.out.name} in {_clock(j.times[-1])}"
+        left = j.seconds_left()
+        return f"Frame {j.done} of {j.total}" + ("" if left is None else f", {_clock(left)} left")
+
+    def stop(self) -> None:  # Blender's render job stops itself at Esc
+        pass
+
+    def end(self) -> str:
+        self.out = self.job.finish()
+        return f"rendered {self.out} ({self.job.total} frames in {_clock(self.job.times[-1])})"
+
+    def close(self) -> None:
+        self.job.close()
+
+
+class FACECAST_OT_render(_Beside, _CoreOperator, bpy.types.Operator):
+    """Render the take to a video (optionally beside the performer's video). From the panel
+    Blender stays live while it renders: the panel shows the frames done and the time left,
+    and Esc stops it, leaving nothing half-written"""
 
     bl_idname = "facecast.render"
     bl_label = "Render Video"
 
-    def run(self, context):
+    def _job(self, context):
         from . import render
 
         s = _settings(context)
-        out = render.render_video(
+        return render.VideoRender(
             context.scene, bpy.path.abspath(s.render_path), s.engine,
             side_video=bpy.path.abspath(s.side_video) if s.side_video else None,
         )  # fmt: skip
+
+    def begin(self, context):
+        job = self._job(context)
+        try:
+            return _RenderWork(job)
+        except BaseException:
+            job.close()
+            raise
+
+    def run(self, context):
+        job = self._job(context)
+        try:
+            job.start()
+            out = job.finish()
+        finally:
+            job.close()
         self.report({"INFO"}, f"rendered {out}")
 
 
-class FACECAST_OT_judge(_CoreOperator, bpy.types.Operator):
+class _JudgeWork:
+    """Judge Video beside the interface: the judge runs in a thread (MediaPipe here, or the
+    Judge Python as a process), the panel shows the seconds it has taken; Esc stops it."""
+
+    def __init__(self, args: tuple, scene) -> None:
+        import threading
+
+        self.args, self.scene = args, scene
+        self.stopper = threading.Event()
+        self.result: dict | None = None
+        self.error: BaseException | None = None
+        self.t0 = time.monotonic()
+        self.thread = threading.Thread(target=self._judge, daemon=True)
+        self.thread.start()
+
+    def _judge(self) -> None:
+        try:
+            self.result = FACECAST_OT_judge.judge(*self.args, stop=self.stopper)
+        except BaseException as e:  # raised again in Blender's thread, by end()
+            self.error = e
+
+    def running(self) -> bool:
+        return self.thread.is_alive()
+
+    def status(self) -> str:
+        took = f"{time.monotonic() - self.t0:.0f} s"
+        return f"Judged in {took}" if self.result is not None else f"Judging, {took}"
+
+    def stop(self) -> None:
+        self.stopper.set()
+
+    def end(self) -> str:
+        if self.error is not None:
+            raise self.error
+        return FACECAST_OT_judge.keep(self.scene, self.result)
+
+    def close(self) -> None:
+        pass
+
+
+class FACECAST_OT_judge(_Beside, _CoreOperator, bpy.types.Operator):
     """Re-track the rendered video with a face tracker (MediaPipe) and compare what it sees with
-    the take: faces detected, how closely each channel follows, the emotions it recognises"""
+    the take: faces detected, how closely each channel follows, the emotions it recognises.
+    From the panel Blender stays live while it judges; Esc stops it"""
 
     bl_idname = "facecast.judge"
     bl_label = "Judge Video"
 
-    def run(self, context):
-        import json
-
-        from facecast.app import judge_render
+    def judge_args(self, context) -> tuple:
         from facecast.errors import FacecastError
 
         s = _settings(context)
@@ -499,19 +665,39 @@ class FACECAST_OT_judge(_CoreOperator, bpy.types.Operator):
             raise FacecastError("no take on the board: load or record one, render it, then judge")
         python = bpy.path.abspath(s.judge_python) if s.judge_python else None
         cal = bpy.path.abspath(s.judge_calibration) if s.judge_calibration else None
+        return bpy.path.abspath(s.render_path), bpy.path.abspath(s.take_path), python, cal
+
+    @staticmethod
+    def judge(video, take, python, calibration, stop=None) -> dict:
+        """``facecast.app.judge_render`` (no bpy: it runs in a thread from the panel)."""
+        from facecast.app import judge_render
+        from facecast.errors import FacecastError
+
         try:
-            d = judge_render(bpy.path.abspath(s.render_path), bpy.path.abspath(s.take_path),
-                             python=python, calibration=cal)  # fmt: skip
+            return judge_render(video, take, python=python, calibration=calibration, stop=stop)
         except FacecastError as e:
-            if python is None:  # Blender's own Python: say where else the judge can run
+            if python is None and str(e) != "judging stopped":  # say where else it can run
                 raise FacecastError(f"{e} (or set Judge Python to a Python that has "
                                     f"facecast[mediapipe])") from None  # fmt: skip
             raise
+
+    @staticmethod
+    def keep(scene, d: dict) -> str:
+        """The judgement into the scene's settings (the panel's summary); its report line."""
+        import json
+
         keep = ("video", "reference", "frames", "detected", "mean_r", "mean_r_seen", "unseen",
                 "gaze_r", "gaze_r_open", "channels", "emotions", "recognised", "labelled",
                 "jaccard", "notes")  # fmt: skip
-        s.judge_report = json.dumps({k: d.get(k) for k in keep})
-        self.report({"INFO"}, "; ".join(judge_lines(d)))
+        scene.facecast.judge_report = json.dumps({k: d.get(k) for k in keep})
+        return "; ".join(judge_lines(d))
+
+    def begin(self, context):
+        return _JudgeWork(self.judge_args(context), context.scene)
+
+    def run(self, context):
+        d = self.judge(*self.judge_args(context))
+        self.report({"INFO"}, self.keep(context.scene, d))
 
 
 def judge_lines(d: dict) -> list[str]:

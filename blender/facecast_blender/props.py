@@ -176,6 +176,10 @@ class FacecastSettings(bpy.types.PropertyGroup):
         description="An eval calibrate result of this character (calibration.json): the judge "
         "also gives mean r without the channels it found the tracker cannot see (optional)",
     )
+    job_status: StringProperty(
+        name="Job status",
+        description="What Render Video or Judge Video, run from the panel, is doing or last did",
+    )
     judge_report: StringProperty(
         name="Judge report",
         description="The last judgement of the video, as JSON (the panel shows its summary)",

@@ -159,6 +159,10 @@ class FACECAST_PT_render(_Panel, bpy.types.Panel):
         field(col, s, "judge_python", "Judge")
         field(col, s, "judge_calibration", "Visibility")
         col.operator("facecast.judge", icon="VIEWZOOM", text="Judge Video")
+        if s.job_status:
+            from .ops import running_job
+
+            col.label(text=s.job_status, icon="TIME" if running_job() else "INFO")
         if s.judge_report:
             from .ops import judge_lines
 
