@@ -97,6 +97,8 @@ class FACECAST_OT_build_character(_CoreOperator, bpy.types.Operator):
         from . import render
 
         render.frame_face(context.scene, body)  # the portrait camera and lights of `render`
+        r = context.scene.render  # and its size, which Output Properties can change
+        (r.resolution_x, r.resolution_y), r.resolution_percentage = render.PORTRAIT_SIZE, 100
         _fit_camera_frames(context)
         self.report({"INFO"}, f"{len(desc.shapes)} shape keys, {len(desc.bones)} bones")
 
@@ -575,7 +577,8 @@ class _RenderWork:
 
 
 class FACECAST_OT_render(_Beside, _CoreOperator, bpy.types.Operator):
-    """Render the take to a video (optionally beside the performer's video). From the panel
+    """Render the take to a video at the scene's output size (optionally beside the performer's
+    video). From the panel
     Blender stays live while it renders: the panel shows the frames done and the time left,
     and Esc stops it, leaving nothing half-written"""
 
@@ -588,6 +591,7 @@ class FACECAST_OT_render(_Beside, _CoreOperator, bpy.types.Operator):
         s = _settings(context)
         return render.VideoRender(
             context.scene, bpy.path.abspath(s.render_path), s.engine,
+            render.output_size(context.scene),
             side_video=bpy.path.abspath(s.side_video) if s.side_video else None,
         )  # fmt: skip
 

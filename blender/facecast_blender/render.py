@@ -183,6 +183,18 @@ def frame_face(scene, body=None) -> None:
         shading.curvature_ridge_factor, shading.curvature_valley_factor = ridge, valley
 
 
+#: The render's size that Build Character gives the scene (the command line's default); the
+#: extension's Render Video renders at the scene's output size (Output Properties).
+PORTRAIT_SIZE = (640, 480)
+
+
+def output_size(scene) -> tuple[int, int]:
+    """The scene's output size in pixels: its resolution scaled by its percentage."""
+    r = scene.render
+    pct = r.resolution_percentage
+    return r.resolution_x * pct // 100, r.resolution_y * pct // 100
+
+
 def set_samples(scene, engine: str, samples: int | None) -> None:
     """Anti-aliasing samples per frame (``facecast.app.SAMPLES``; None: the engine's default)."""
     from facecast.app import render_samples

@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 import bpy
+import imageio_ffmpeg
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "blender"))
@@ -42,6 +43,8 @@ def mark(what):
 
 mark("build_character")
 assert bpy.ops.facecast.build_character() == {"FINISHED"}
+r = bpy.context.scene.render
+out["built_size"] = [r.resolution_x, r.resolution_y, r.resolution_percentage]
 board = s.board
 out["built"] = {"board": board.name, "shape_keys": len(s.body.data.shape_keys.key_blocks)}
 
@@ -225,9 +228,12 @@ s.allow = ""
 
 scene.frame_start, scene.frame_end = 0, 2
 s.render_path = str(folder / "clip.mp4")
-scene.render.resolution_percentage = 100
+scene.render.resolution_x, scene.render.resolution_y = 192, 144  # Output Properties, at 50 %
+scene.render.resolution_percentage = 50
 mark("render")
 assert bpy.ops.facecast.render() == {"FINISHED"}
-out["render"] = {"size": (folder / "clip.mp4").stat().st_size}
+reader = imageio_ffmpeg.read_frames(str(folder / "clip.mp4"))
+out["render"] = {"size": (folder / "clip.mp4").stat().st_size, "pixels": next(reader)["size"],
+                 "frames": sum(1 for _ in reader)}  # fmt: skip
 facecast_blender.unregister()
 print(json.dumps(out))

@@ -54,6 +54,9 @@ def test_capture_edit_store_and_render_through_the_operators(blender, assets, tm
     assert r["jaw_at_50"] == pytest.approx(r["core_jaw_at_50"], abs=1e-4)
     assert r["undone_mapping"] != "auto"
     assert out["render"]["size"] > 1000
+    # at the scene's output size (192 x 144 at 50 %), every frame of the range (0-2)
+    assert out["render"]["pixels"] == [96, 72] and out["render"]["frames"] == 3
+    assert out["built_size"] == [640, 480, 100]  # Build Character's, the command line's default
     # the live panel's allow list refuses other senders, and a receiver failure is shown
     assert out["allow"]["errors"] == 20 and out["allow"]["status"] == "live"
     assert out["failed"]["status"].startswith("failed: socket error")
