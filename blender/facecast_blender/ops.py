@@ -615,7 +615,8 @@ class FACECAST_OT_render(_Beside, _CoreOperator, bpy.types.Operator):
 
 class _JudgeWork:
     """Judge Video beside the interface: the judge runs in a thread (MediaPipe here, or the
-    Judge Python as a process), the panel shows the seconds it has taken; Esc stops it."""
+    Judge Python as a process), the panel shows the frames judged and the time left (the
+    seconds while it starts); Esc stops it."""
 
     def __init__(self, args: tuple, scene) -> None:
         import threading
@@ -625,21 +626,37 @@ class _JudgeWork:
         self.result: dict | None = None
         self.error: BaseException | None = None
         self.t0 = time.monotonic()
+        self.tracked: tuple[int, int | None, float] | None = None  # done, total, when
+        self.first: tuple[int, int | None, float] | None = None  # the first frame's
         self.thread = threading.Thread(target=self._judge, daemon=True)
         self.thread.start()
 
     def _judge(self) -> None:
         try:
-            self.result = FACECAST_OT_judge.judge(*self.args, stop=self.stopper)
+            self.result = FACECAST_OT_judge.judge(*self.args, stop=self.stopper,
+                                                  progress=self._tracked)  # fmt: skip
         except BaseException as e:  # raised again in Blender's thread, by end()
             self.error = e
 
     def running(self) -> bool:
         return self.thread.is_alive()
 
+    def _tracked(self, done: int, total: int | None) -> None:
+        self.tracked = (done, total, time.monotonic())
+        if self.first is None:
+            self.first = self.tracked
+
     def status(self) -> str:
-        took = f"{time.monotonic() - self.t0:.0f} s"
-        return f"Judged in {took}" if self.result is not None else f"Judging, {took}"
+        took = time.monotonic() - self.t0
+        if self.result is not None:
+            return f"Judged in {took:.0f} s"
+        if self.tracked is None or not self.tracked[1]:  # starting (MediaPipe's model loads)
+            return f"Judging, {took:.0f} s"
+        done, total, when = self.tracked
+        if done == self.first[0]:
+            return f"Judging {done} of {total}"
+        pace = (when - self.first[2]) / (done - self.first[0])  # since the tracker started
+        return f"Judging {done} of {total}, {_clock(pace * (total - done))} left"
 
     def stop(self) -> None:
         self.stopper.set()
@@ -672,13 +689,14 @@ class FACECAST_OT_judge(_Beside, _CoreOperator, bpy.types.Operator):
         return bpy.path.abspath(s.render_path), bpy.path.abspath(s.take_path), python, cal
 
     @staticmethod
-    def judge(video, take, python, calibration, stop=None) -> dict:
+    def judge(video, take, python, calibration, stop=None, progress=None) -> dict:
         """``facecast.app.judge_render`` (no bpy: it runs in a thread from the panel)."""
         from facecast.app import judge_render
         from facecast.errors import FacecastError
 
         try:
-            return judge_render(video, take, python=python, calibration=calibration, stop=stop)
+            return judge_render(video, take, python=python, calibration=calibration, stop=stop,
+                                progress=progress)  # fmt: skip
         except FacecastError as e:
             if python is None and str(e) != "judging stopped":  # say where else it can run
                 raise FacecastError(f"{e} (or set Judge Python to a Python that has "

@@ -303,13 +303,15 @@ def judge_render(
     *,
     python: str | os.PathLike | None = None,
     calibration: str | os.PathLike | None = None,
+    progress: Callable[[int, int | None], None] | None = None,
     stop: threading.Event | None = None,
 ) -> dict:
     """The judge on a rendered ``video`` of ``take`` (:func:`facecast.pipeline.retrack`): in this
     Python, or — with ``python``, another Python that has facecast and MediaPipe
     (``facecast[mediapipe]``; Blender's own seldom has) — as ``python -m facecast eval retrack
     --json`` there. Returns the report as that command prints it (``RetrackReport.as_dict``).
-    ``stop``, set from another thread, ends the judging early (the other Python is stopped).
+    ``progress(done, total)`` after each frame tracked; ``stop``, set from another thread, ends
+    the judging early (the other Python's process is killed).
 
     Raises
     ------
@@ -321,19 +323,23 @@ def judge_render(
     if python is None:
         from facecast.pipeline import retrack
 
-        def check(*_):
+        def tracked(done: int, total: int | None = None) -> None:
             if stop is not None and stop.is_set():
                 raise stopped
+            if progress is not None:
+                progress(done, total)
 
-        return retrack(video, take, calibration=calibration, progress=check).as_dict()
+        return retrack(video, take, calibration=calibration, progress=tracked).as_dict()
     import json
     import subprocess
+
+    from facecast.blenderjob import PROGRESS
 
     exe = Path(python)
     if not exe.is_file():
         raise FacecastError("no such Python for the judge", file=str(exe))
     cmd = [str(exe), "-m", "facecast", "eval", "retrack", os.fspath(video), "--reference",
-           os.fspath(take), "--json", "--quiet"]  # fmt: skip
+           os.fspath(take), "--json", "--quiet", "--progress-lines"]  # fmt: skip
     if calibration is not None:
         cmd += ["--calibration", os.fspath(calibration)]
     # not Blender's own Python settings: the other Python finds its own packages
@@ -344,18 +350,34 @@ def judge_render(
     except OSError as e:
         raise FacecastError(f"cannot run the judge's Python: {e.strerror or e}",
                             file=str(exe)) from None  # fmt: skip
+    out: list[str] = []
+    said: list[str] = []
+    readers = [threading.Thread(target=lambda: out.extend(proc.stdout), daemon=True)]
+
+    def watch() -> None:  # kills the judge when asked to stop
+        while proc.poll() is None:
+            if stop is not None and stop.wait(0.1):
+                proc.kill()
+                return
+
+    readers.append(threading.Thread(target=watch, daemon=True))
     with proc:
-        while True:
-            try:
-                stdout, stderr = proc.communicate(timeout=0.2)
-                break
-            except subprocess.TimeoutExpired:
-                if stop is not None and stop.is_set():
-                    proc.kill()
-                    proc.communicate()
-                    raise stopped from None
+        for t in readers:
+            t.start()
+        for line in proc.stderr:
+            if not line.startswith(PROGRESS):
+                said.append(line)
+            elif progress is not None:
+                done, total = line[len(PROGRESS) :].split()
+                progress(int(done), int(total) or None)
+        proc.wait()
+        for t in readers:
+            t.join()
+    if stop is not None and stop.is_set():
+        raise stopped
+    stdout = "".join(out)
     if proc.returncode != 0:
-        lines = [ln.strip() for ln in stderr.splitlines() if ln.strip()]
+        lines = [ln.strip() for ln in said if ln.strip()]
         last = lines[-1] if lines else f"exited with code {proc.returncode}"
         if last.startswith(_CLI_ERROR):
             raise FacecastError(last.removeprefix(_CLI_ERROR))

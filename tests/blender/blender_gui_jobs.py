@@ -76,7 +76,7 @@ STEPS = [
     ("render", "render", VIDEO, None),
     ("judge", "judge", VIDEO, None),
     ("stopped_render", "render", STOPPED, lambda st: _number(st, "Frame") >= 2),
-    ("stopped_judge", "judge", VIDEO, lambda st: _number(st, "Judging,") >= 1),
+    ("stopped_judge", "judge", VIDEO, lambda st: st.startswith("Judging")),
 ]
 
 

@@ -118,8 +118,14 @@ def test_judge_video_runs_beside_the_interface(gui_run):
     """Judge Video in the Judge Python, polled from the panel: the report the panel keeps is
     the one ``facecast eval retrack --json`` gives for the same video, run here apart."""
     seen, tmp = gui_run["seen"], gui_run["tmp"]
+    want = str(len(sampled_table(load_take(gui_run["take"]))[1]))
     assert seen["judge_click"] == ["RUNNING_MODAL"]
-    assert all(re.fullmatch(r"Judging, \d+ s", st) for st, job in seen["judge"] if job)
+    statuses = [st for st, job in seen["judge"] if job]
+    starting = [st for st in statuses if re.fullmatch(r"Judging, \d+ s", st)]
+    judged = [re.fullmatch(r"Judging (\d+) of (\d+)(, \d+:\d\d left)?", st) for st in statuses]
+    assert statuses[: len(starting)] == starting  # the seconds while MediaPipe starts, then
+    counts = [int(m[1]) for m in judged[len(starting) :]]  # the frames judged, in order
+    assert counts == sorted(counts) and all(m and m[2] == want for m in judged[len(starting) :])
     assert re.fullmatch(r"Judged in \d+ s", seen["judge_status"])
     cli = subprocess.run(
         [sys.executable, "-m", "facecast", "eval", "retrack", str(tmp / "v.mp4"), "--reference",

@@ -504,6 +504,27 @@ def test_the_judge_runs_here_or_in_another_python_and_says_what_is_wrong(grey, t
         assert "No module named facecast" in e.value.message and e.value.file == bare
 
 
+def test_the_judge_reports_each_frame_here_and_in_another_python(grey):
+    """``judge_render``'s ``progress`` (the extension's status line): once per frame of the
+    video (30, as written), in order, with the total, in this Python and through the other's
+    ``--progress-lines``; the report is the same either way."""
+    import sys
+
+    from facecast.app import judge_render
+
+    video, take = grey
+    reports = []
+    for python in (None, sys.executable):
+        seen: list[tuple] = []
+        reports.append(judge_render(video, take, python=python, progress=_into(seen)))
+        assert seen == [(i, 30) for i in range(1, 31)], python
+    assert reports[0]["frames"] == reports[1]["frames"] == 30
+
+
+def _into(seen: list):
+    return lambda done, total: seen.append((done, total))
+
+
 def test_the_judge_stops_when_asked_here_and_in_another_python(grey):
     """``judge_render``'s ``stop`` (the extension's Esc): set from another thread while it
     runs, the judging ends with "judging stopped" long before the video is judged, in this

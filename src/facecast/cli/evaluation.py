@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -241,15 +242,28 @@ def retrack_cmd(
     ),
     as_json: bool = typer.Option(False, "--json", help="The full report as JSON on stdout."),
     quiet: bool = quiet_option(),
+    progress_lines: bool = typer.Option(
+        False,
+        "--progress-lines",
+        help="For a program running this command: a line 'facecast-progress: DONE TOTAL' on "
+        "stderr after each frame tracked.",
+    ),
 ) -> None:
     """Judge a rendered take: track every frame with MediaPipe and compare with the take that
     drove it (faces detected, per-channel r and error, emotions recognised, a virtual
     respondent's Jaccard — a tracker's reading, not people's)."""
+    from facecast.blenderjob import PROGRESS
     from facecast.pipeline import retrack
 
     with progress_bar("re-tracking", "frames", quiet or as_json) as update:
+
+        def tracked(done: int, total: int | None = None) -> None:
+            update(done, total)
+            if progress_lines:
+                print(f"{PROGRESS}{done} {total or 0}", file=sys.stderr, flush=True)
+
         report = retrack(video, reference, model=model, labels=labels, start=start,
-                         calibration=calibration, progress=update)  # fmt: skip
+                         calibration=calibration, progress=tracked)  # fmt: skip
     if as_json:
         print(json.dumps(report.as_dict(), indent=1))
         return
