@@ -470,7 +470,8 @@ class _Beside:
     """Mixin for an operator whose work runs beside Blender's interface. ``invoke`` (a click in
     the panel) starts it with ``begin(context)``, a work object with ``running()``,
     ``status()`` (a short line for the Render panel), ``stop()``, ``end()`` (its report line,
-    once it is no longer running) and ``close()``; a timer polls it and the panel shows its
+    once it is no longer running; raises if it failed or was stopped, ``failed()`` then being
+    the panel's short line) and ``close()``; a timer polls it and the panel shows its
     status. Esc stops it. Without a window (scripts, Blender in the background) the operator
     runs to the end in ``execute`` instead. One such work at a time."""
 
@@ -510,8 +511,8 @@ class _Beside:
         _busy[0] = None
         try:
             line = self._work.end()
-        except _core_errors() as e:
-            s.job_status = str(e)
+        except _core_errors() as e:  # the whole line in the report, a short one in the panel
+            s.job_status = self._work.failed()
             return _report_error(self, e)
         finally:
             self._work.close()
@@ -561,12 +562,16 @@ class _RenderWork:
     def status(self) -> str:
         j = self.job
         if self.out is not None:
-            return f"Rendered {self.out.name} in {_clock(j.times[-1])}"
+            return f"Rendered in {_clock(j.times[-1])}"
         left = j.seconds_left()
-        return f"Frame {j.done} of {j.total}" + ("" if left is None else f", {_clock(left)} left")
+        return f"Frame {j.done}/{j.total}" + ("" if left is None else f", {_clock(left)} left")
 
     def stop(self) -> None:  # Blender's render job stops itself at Esc
         pass
+
+    def failed(self) -> str:
+        j = self.job
+        return f"Stopped at {j.done}/{j.total}" if j.done < j.total else "Render failed"
 
     def end(self) -> str:
         self.out = self.job.finish()
@@ -654,12 +659,15 @@ class _JudgeWork:
             return f"Judging, {took:.0f} s"
         done, total, when = self.tracked
         if done == self.first[0]:
-            return f"Judging {done} of {total}"
+            return f"Judged {done}/{total}"
         pace = (when - self.first[2]) / (done - self.first[0])  # since the tracker started
-        return f"Judging {done} of {total}, {_clock(pace * (total - done))} left"
+        return f"Judged {done}/{total}, {_clock(pace * (total - done))} left"
 
     def stop(self) -> None:
         self.stopper.set()
+
+    def failed(self) -> str:
+        return "Judging stopped" if self.stopper.is_set() else "Judging failed"
 
     def end(self) -> str:
         if self.error is not None:

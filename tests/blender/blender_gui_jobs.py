@@ -7,8 +7,10 @@ Arguments after ``--``: site-packages with numpy + the core + the extension (.pt
 the video to render, the video whose render is stopped, the Judge Python, the JSON to write."""
 
 import json
+import re
 import site
 import sys
+import traceback
 
 import bpy
 
@@ -64,10 +66,10 @@ def step(key: str, then, until=None):
     bpy.app.timers.register(tick, first_interval=0.05)
 
 
-def _number(status: str, head: str) -> int:
-    """The number after ``head`` in a status line ("Frame 3 of 40, …", "Judging, 2 s"), else -1."""
-    words = status.replace(",", "").split()
-    return int(words[1]) if words[:1] == [head.rstrip(",")] and words[1:2] != [] else -1
+def _frame(status: str) -> int:
+    """The frames done in a status line ("Frame 3/40, 0:31 left"), else -1."""
+    m = re.match(r"Frame (\d+)/", status)
+    return int(m[1]) if m else -1
 
 
 #: The clicks in order: the key the panel's statuses are kept under, the operator, the video it
@@ -75,7 +77,7 @@ def _number(status: str, head: str) -> int:
 STEPS = [
     ("render", "render", VIDEO, None),
     ("judge", "judge", VIDEO, None),
-    ("stopped_render", "render", STOPPED, lambda st: _number(st, "Frame") >= 2),
+    ("stopped_render", "render", STOPPED, lambda st: _frame(st) >= 2),
     ("stopped_judge", "judge", VIDEO, lambda st: st.startswith("Judging")),
 ]
 
@@ -98,17 +100,20 @@ def run(i: int) -> None:
         key = STEPS[i - 1][0]
         seen[key + "_status"] = s.job_status
         seen[key + "_report"] = json.loads(s.judge_report) if s.judge_report else None
-    if i == len(STEPS):
-        with open(OUT, "w") as fh:
-            json.dump(seen, fh)
-        bpy.ops.wm.quit_blender()
-        return
-    key, op, video, until = STEPS[i]
-    s.render_path = video
-    seen[key + "_click"] = click(op)
-    if i == 0:
-        seen["judge_while_rendering"] = click("judge")  # one job at a time
-    step(key, lambda: run(i + 1), until)
+    try:
+        if i < len(STEPS):
+            key, op, video, until = STEPS[i]
+            s.render_path = video
+            seen[key + "_click"] = click(op)
+            if i == 0:
+                seen["judge_while_rendering"] = click("judge")  # one job at a time
+            step(key, lambda: run(i + 1), until)
+            return
+    except Exception:  # said in the JSON; Blender quits rather than wait for the test's timeout
+        seen["error"] = traceback.format_exc()
+    with open(OUT, "w") as fh:
+        json.dump(seen, fh)
+    bpy.ops.wm.quit_blender()
 
 
 bpy.app.timers.register(setup, first_interval=0.5)

@@ -113,6 +113,14 @@ def measure(node, width: float, where: str) -> None:
 
 
 facecast_blender.register()
+# the Render panel's status line and the judge's summary at their longest (a 5-minute take)
+settings = bpy.context.scene.facecast
+settings.job_status = "Judged 9000/9000, 12:00 left"
+settings.judge_report = json.dumps({
+    "detected": 1.0, "mean_r": 0.699, "mean_r_seen": 0.826, "unseen": ["a"] * 8,
+    "channels": {str(i): {} for i in range(36)}, "gaze_r": 0.805, "labelled": 6, "recognised": 4,
+    "emotions": {"happiness": "happiness", "disgust#2": "anger", "fear#2": "surprise"},
+})  # fmt: skip
 try:
     for cls in ui.CLASSES:
         if not issubclass(cls, bpy.types.Panel):

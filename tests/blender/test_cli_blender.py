@@ -140,6 +140,50 @@ def test_blenders_own_ffmpeg_writes_the_mp4(blender, tiny_take, tmp_path, monkey
     assert not (tmp_path / "side.mp4").exists()
 
 
+STOPPED = r"""
+import json, os, sys, tempfile
+from pathlib import Path
+import bpy
+from facecast.errors import FacecastError
+from facecast_blender import render
+out, encoder = Path(sys.argv[1]), sys.argv[2]
+scene = bpy.context.scene
+scene.frame_start, scene.frame_end = 1, 3
+job = render.VideoRender(scene, str(out), size=(64, 48), samples=1, encoder=encoder)
+job.start()
+rendered = job.done
+job.total += 1  # as if Esc had stopped the job before its last frame
+try:
+    job.finish()
+    said = None
+except FacecastError as e:
+    said = str(e)
+job.close()
+left = sorted(p.name for p in out.parent.iterdir())
+tmp = [p for p in os.listdir(tempfile.gettempdir()) if p.startswith("facecast-render-")]
+print(json.dumps({"rendered": rendered, "said": said, "left": left, "tmp": tmp,
+                  "filepath": scene.render.filepath, "x": scene.render.resolution_x}))
+"""
+
+
+@pytest.mark.parametrize("encoder", ["ffmpeg", "blender"])
+def test_a_render_short_of_frames_says_so_and_leaves_nothing(
+    blender, tmp_path, encoder, monkeypatch
+):
+    """What the panel's Esc leads to (``test_gui_jobs.py``): a render that ended short of the
+    scene's frames is one line naming the video and the frames done, and leaves no video, no
+    partial one and no frames (a TMPDIR of its own), with the scene's output settings back."""
+    (tmp_path / "out").mkdir()
+    (tmp_path / "tmp").mkdir()
+    out = tmp_path / "out" / "v.mp4"
+    monkeypatch.setenv("TMPDIR", str(tmp_path / "tmp"))
+    r = run_code(blender.python, STOPPED, out, encoder)
+    assert r["rendered"] == 3
+    assert r["said"] == f"{out}: the render stopped after 3 of 4 frames; nothing was written"
+    assert r["left"] == [] and r["tmp"] == []
+    assert r["filepath"] == "/tmp/" and r["x"] == 1920  # Blender's defaults, as before
+
+
 def _size(blender, video):
     """Frame size of a video, read by imageio-ffmpeg in the Blender environment."""
     code = (

@@ -84,11 +84,13 @@ def gui_run(tmp_path_factory):
         xvfb.terminate()
     if not out.exists():
         raise AssertionError("the GUI Blender wrote nothing:\n" + "".join(said)[-3000:])
-    return {"seen": json.loads(out.read_text()), "tmp": tmp, "take": take}
+    seen = json.loads(out.read_text())
+    assert "error" not in seen, seen["error"]
+    return {"seen": seen, "tmp": tmp, "take": take}
 
 
 def _frame(status: str) -> int | None:
-    m = re.fullmatch(r"Frame (\d+) of (\d+)(, \d+:\d\d left)?", status)
+    m = re.fullmatch(r"Frame (\d+)/(\d+)(, \d+:\d\d left)?", status)
     return int(m[1]) if m else None
 
 
@@ -106,8 +108,8 @@ def test_render_video_runs_beside_the_interface(gui_run):
     assert None not in frames, statuses
     assert frames == sorted(frames) and len(set(frames)) >= 3 and max(frames) < want
     assert any(st.endswith(" left") for st in statuses)
-    assert all(f" of {want}" in st for st in statuses)
-    assert re.fullmatch(r"Rendered v\.mp4 in \d+:\d\d", seen["render_status"])
+    assert all(f"/{want}" in st for st in statuses)
+    assert re.fullmatch(r"Rendered in \d+:\d\d", seen["render_status"])
     assert "Render Video is still running" in seen["judge_while_rendering"]
     reader = imageio_ffmpeg.read_frames(str(tmp / "v.mp4"))
     meta = next(reader)
@@ -122,7 +124,7 @@ def test_judge_video_runs_beside_the_interface(gui_run):
     assert seen["judge_click"] == ["RUNNING_MODAL"]
     statuses = [st for st, job in seen["judge"] if job]
     starting = [st for st in statuses if re.fullmatch(r"Judging, \d+ s", st)]
-    judged = [re.fullmatch(r"Judging (\d+) of (\d+)(, \d+:\d\d left)?", st) for st in statuses]
+    judged = [re.fullmatch(r"Judged (\d+)/(\d+)(, \d+:\d\d left)?", st) for st in statuses]
     assert statuses[: len(starting)] == starting  # the seconds while MediaPipe starts, then
     counts = [int(m[1]) for m in judged[len(starting) :]]  # the frames judged, in order
     assert counts == sorted(counts) and all(m and m[2] == want for m in judged[len(starting) :])
@@ -141,11 +143,11 @@ def test_judge_video_runs_beside_the_interface(gui_run):
 
 def test_esc_stops_a_render_and_leaves_nothing(gui_run):
     """Esc (the key, through the X server) stops Blender's render job: the panel says after how
-    many frames, and neither the video, nor a partial one, nor the frames are left."""
+    many frames, and neither the video, nor a partial one, nor the frames are left (the error's
+    whole line: ``test_cli_blender.py``)."""
     seen, tmp = gui_run["seen"], gui_run["tmp"]
     want = len(sampled_table(load_take(gui_run["take"]))[1])
-    m = re.fullmatch(r".*stopped\.mp4: the render stopped after (\d+) of (\d+) frames; "
-                     r"nothing was written", seen["stopped_render_status"])  # fmt: skip
+    m = re.fullmatch(r"Stopped at (\d+)/(\d+)", seen["stopped_render_status"])
     assert m, seen["stopped_render_status"]
     assert 1 <= int(m[1]) < want and int(m[2]) == want
     assert not (tmp / "stopped.mp4").exists() and not list(tmp.glob(".stopped*"))
@@ -156,6 +158,6 @@ def test_esc_stops_the_judge_and_keeps_the_last_report(gui_run):
     """Esc stops Judge Video: the panel says so, the last judgement stays as it was, and the
     Judge Python's process is gone."""
     seen, tmp = gui_run["seen"], gui_run["tmp"]
-    assert seen["stopped_judge_status"] == "judging stopped"
+    assert seen["stopped_judge_status"] == "Judging stopped"
     assert seen["stopped_judge_report"] == seen["judge_report"]
     assert _others_judging(tmp / "v.mp4") == []

@@ -9,6 +9,9 @@ SIDEBAR = 190
 def test_every_label_fits_the_default_sidebar_and_has_a_tooltip(blender):
     out = blender("blender_panels.py", {"width": SIDEBAR})
     assert len(out["checked"]) >= 30  # every button, label and field text of the seven panels
+    texts = {c["text"] for c in out["checked"]}  # with the Render panel's status and summary
+    shown = {"Judged 9000/9000, 12:00 left", "disgust#2 as anger", "Seen r 0.83 (28 ch)"}
+    assert shown <= texts
     assert out["problems"] == []
     assert out["untipped"] == []
     # the measure is real: the long names of before would not fit beside another button
