@@ -583,9 +583,8 @@ class _RenderWork:
 
 class FACECAST_OT_render(_Beside, _CoreOperator, bpy.types.Operator):
     """Render the take to a video at the scene's output size (optionally beside the performer's
-    video). From the panel
-    Blender stays live while it renders: the panel shows the frames done and the time left,
-    and Esc stops it, leaving nothing half-written"""
+    video). From the panel Blender stays live while it renders: the panel shows the frames done
+    and the time left, and Esc stops it, leaving nothing half-written"""
 
     bl_idname = "facecast.render"
     bl_label = "Render Video"
@@ -609,13 +608,7 @@ class FACECAST_OT_render(_Beside, _CoreOperator, bpy.types.Operator):
             raise
 
     def run(self, context):
-        job = self._job(context)
-        try:
-            job.start()
-            out = job.finish()
-        finally:
-            job.close()
-        self.report({"INFO"}, f"rendered {out}")
+        self.report({"INFO"}, f"rendered {self._job(context).run()}")
 
 
 class _JudgeWork:

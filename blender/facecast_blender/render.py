@@ -291,7 +291,8 @@ class VideoRender:
     """One render of the scene range to an MP4, in steps. :meth:`start` launches Blender's
     animation render: with ``invoke``, as the interface's render job (Blender stays live, shows
     the job's progress in its status bar and stops it at Esc) and returns at once; else it
-    returns when every frame is done. :meth:`finish` once it has ended, :meth:`close` always.
+    returns when every frame is done. :meth:`finish` once it has ended, :meth:`close` always
+    (:meth:`run`: the three in one call).
     ``progress(done, total)`` is called after each frame; :attr:`done`, :attr:`total` and
     :meth:`seconds_left` are for a caller that polls.
 
@@ -402,6 +403,14 @@ class VideoRender:
         os.replace(self.part, self.out)  # nothing half-written under the final name
         return self.out
 
+    def run(self) -> Path:
+        """Start, wait for and finish the render (then close it): the MP4 under its name."""
+        try:
+            self.start()
+            return self.finish()
+        finally:
+            self.close()
+
     def close(self) -> None:
         """The scene's settings back, the frames and any partial MP4 removed (again is harmless)."""
         self._restore()
@@ -430,9 +439,4 @@ def render_video(
     """Render the scene range to ``output`` (.mp4) and return when it is written (the steps of
     :class:`VideoRender`, which takes the same arguments); ``encoder`` one of :data:`ENCODERS`
     (a side video needs ``ffmpeg``)."""
-    job = VideoRender(scene, output, engine, size, side_video, progress, samples, encoder)
-    try:
-        job.start()
-        return job.finish()
-    finally:
-        job.close()
+    return VideoRender(scene, output, engine, size, side_video, progress, samples, encoder).run()
