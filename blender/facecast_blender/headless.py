@@ -155,9 +155,9 @@ def run_parts(job: dict) -> dict:
 
 def _progress(done: int, total: int) -> None:
     """One line per rendered frame for the caller (``facecast.blenderjob``) to show."""
-    from facecast.blenderjob import PROGRESS
+    from facecast.blenderjob import progress_line
 
-    print(f"{PROGRESS}{done} {total}", flush=True)
+    print(progress_line(done, total), flush=True)
 
 
 def main() -> int:

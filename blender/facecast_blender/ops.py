@@ -504,7 +504,7 @@ class _Beside:
         s = _settings(context)
         running = self._work.running()
         s.job_status = self._work.status()
-        _redraw(context)
+        runtime.redraw()
         if running:
             return {"PASS_THROUGH"}
         context.window_manager.event_timer_remove(self._timer)
@@ -518,7 +518,7 @@ class _Beside:
             self._work.close()
         s.job_status = self._work.status()
         self.report({"INFO"}, line)
-        _redraw(context)
+        runtime.redraw()
         return {"FINISHED"}
 
     def cancel(self, context):  # Blender ends the operator (a file loaded, the window closed)
@@ -535,12 +535,6 @@ _busy: list[str | None] = [None]
 def running_job() -> str | None:
     """Render Video or Judge Video while it runs beside the interface, else None."""
     return _busy[0]
-
-
-def _redraw(context) -> None:
-    for area in context.screen.areas if context.screen else ():
-        if area.type == "VIEW_3D":
-            area.tag_redraw()
 
 
 def _clock(seconds: float) -> str:

@@ -59,7 +59,7 @@ def _tick():
         animate.apply_pose(board, dict(zip(pose.channels, pose.values.tolist(), strict=True)))
     _state["ticks"] = _state.get("ticks", 0) + 1
     if _state["ticks"] % REDRAW_EVERY == 0:
-        _redraw()
+        redraw()
     return INTERVAL
 
 
@@ -68,7 +68,9 @@ def _tick():
 REDRAW_EVERY = 6
 
 
-def _redraw() -> None:
+def redraw() -> None:
+    """Redraw the sidebar (and the timeline) of every 3D view: Blender redraws a panel by
+    itself only under the mouse."""
     for window in bpy.context.window_manager.windows:  # none when headless
         for area in window.screen.areas:
             if area.type in {"VIEW_3D", "DOPESHEET_EDITOR"}:

@@ -333,7 +333,7 @@ def judge_render(
     import json
     import subprocess
 
-    from facecast.blenderjob import PROGRESS
+    from facecast.blenderjob import read_progress
 
     exe = Path(python)
     if not exe.is_file():
@@ -352,26 +352,27 @@ def judge_render(
                             file=str(exe)) from None  # fmt: skip
     out: list[str] = []
     said: list[str] = []
-    readers = [threading.Thread(target=lambda: out.extend(proc.stdout), daemon=True)]
+    helpers = [threading.Thread(target=lambda: out.extend(proc.stdout), daemon=True)]
 
-    def watch() -> None:  # kills the judge when asked to stop
+    def watch(stop: threading.Event) -> None:  # kills the judge when asked to stop
         while proc.poll() is None:
-            if stop is not None and stop.wait(0.1):
+            if stop.wait(0.1):
                 proc.kill()
                 return
 
-    readers.append(threading.Thread(target=watch, daemon=True))
+    if stop is not None:
+        helpers.append(threading.Thread(target=watch, args=(stop,), daemon=True))
     with proc:
-        for t in readers:
+        for t in helpers:
             t.start()
         for line in proc.stderr:
-            if not line.startswith(PROGRESS):
+            tracked = read_progress(line)
+            if tracked is None:
                 said.append(line)
             elif progress is not None:
-                done, total = line[len(PROGRESS) :].split()
-                progress(int(done), int(total) or None)
+                progress(*tracked)
         proc.wait()
-        for t in readers:
+        for t in helpers:
             t.join()
     if stop is not None and stop.is_set():
         raise stopped

@@ -36,8 +36,22 @@ def blender_python() -> Path:
     )
 
 
-#: The prefix of the job's progress lines (``facecast_blender.headless.PROGRESS``).
+#: The prefix of the progress lines a job prints (``facecast_blender.headless``, ``facecast eval
+#: retrack --progress-lines``): ``facecast-progress: DONE TOTAL``, TOTAL 0 when unknown.
 PROGRESS = "facecast-progress: "
+
+
+def progress_line(done: int, total: int | None) -> str:
+    """The line a job prints after each frame (:data:`PROGRESS`)."""
+    return f"{PROGRESS}{done} {total or 0}"
+
+
+def read_progress(line: str) -> tuple[int, int | None] | None:
+    """``(done, total)`` of a :func:`progress_line` (total None when unknown), else None."""
+    if not line.startswith(PROGRESS):
+        return None
+    done, total = line[len(PROGRESS) :].split()
+    return int(done), int(total) or None
 
 
 def run_job(job: dict, timeout: float = 3600, progress=None) -> dict:
@@ -62,10 +76,10 @@ def run_job(job: dict, timeout: float = 3600, progress=None) -> dict:
         proc.stdin.write(json.dumps(job))
         proc.stdin.close()
         for line in proc.stdout:
-            if line.startswith(PROGRESS):
+            tracked = read_progress(line)
+            if tracked is not None:
                 if progress is not None:
-                    done, total = line[len(PROGRESS) :].split()
-                    progress(int(done), int(total))
+                    progress(*tracked)
                 continue
             out.append(line)
         proc.wait()

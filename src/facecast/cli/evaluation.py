@@ -252,7 +252,7 @@ def retrack_cmd(
     """Judge a rendered take: track every frame with MediaPipe and compare with the take that
     drove it (faces detected, per-channel r and error, emotions recognised, a virtual
     respondent's Jaccard — a tracker's reading, not people's)."""
-    from facecast.blenderjob import PROGRESS
+    from facecast.blenderjob import progress_line
     from facecast.pipeline import retrack
 
     with progress_bar("re-tracking", "frames", quiet or as_json) as update:
@@ -260,7 +260,7 @@ def retrack_cmd(
         def tracked(done: int, total: int | None = None) -> None:
             update(done, total)
             if progress_lines:
-                print(f"{PROGRESS}{done} {total or 0}", file=sys.stderr, flush=True)
+                print(progress_line(done, total), file=sys.stderr, flush=True)
 
         report = retrack(video, reference, model=model, labels=labels, start=start,
                          calibration=calibration, progress=tracked)  # fmt: skip
