@@ -41,7 +41,10 @@ def read_only_install(tmp_path):
 
 
 def test_no_writable_cache_folder_still_simplifies_compiled(read_only_install, tmp_path):
-    env = {**os.environ, "HOME": "/proc/no-home", "PYTHONPATH": str(read_only_install)}
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    env = {**os.environ, "HOME": "/proc/no-home", "PYTHONPATH": str(read_only_install),
+           "TMPDIR": str(tmp)}  # fmt: skip
     env.pop("NUMBA_CACHE_DIR", None)
     env.pop("XDG_CACHE_HOME", None)
     r = subprocess.run([sys.executable, "-c", PROBE], env=env, capture_output=True, text=True,
@@ -49,4 +52,5 @@ def test_no_writable_cache_folder_still_simplifies_compiled(read_only_install, t
     assert r.returncode == 0, r.stderr
     compiled, cache, where = r.stdout.split()
     assert where.startswith(str(read_only_install))  # the read-only copy was the one imported
-    assert compiled == "True" and "facecast-numba-" in cache
+    assert compiled == "True" and Path(cache).parent == tmp and "facecast-numba-" in cache
+    assert not any(tmp.iterdir())  # the cache was removed when the process exited

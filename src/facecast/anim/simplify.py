@@ -23,8 +23,10 @@ Curves come back with free handles and evaluate as Blender F-curves (:mod:`facec
 
 from __future__ import annotations
 
+import atexit
 import itertools
 import os
+import shutil
 import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -39,7 +41,8 @@ from facecast.errors import EnvironmentMissing, FacecastError
 def _load_compiled():
     """The compiled engine, or None without numba. numba caches compiled code next to the module
     or in the home folder; where neither is writable (a read-only install, no home), the cache
-    goes to a fresh temporary folder, and where that fails too the NumPy engine is used."""
+    goes to a fresh temporary folder, removed when the process exits, and where that fails too
+    the NumPy engine is used."""
     try:
         from facecast.anim import _simplify_jit as jit
     except ImportError:  # pragma: no cover - exercised where numba is absent
@@ -48,7 +51,9 @@ def _load_compiled():
         try:
             import numba.core.config
 
-            os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="facecast-numba-")
+            cache = tempfile.mkdtemp(prefix="facecast-numba-")
+            atexit.register(shutil.rmtree, cache, ignore_errors=True)
+            os.environ["NUMBA_CACHE_DIR"] = cache
             numba.core.config.reload_config()
             from facecast.anim import _simplify_jit as jit
         except (OSError, RuntimeError):
