@@ -704,8 +704,8 @@ class FACECAST_OT_judge(_Beside, _CoreOperator, bpy.types.Operator):
         import json
 
         keep = ("video", "reference", "frames", "detected", "mean_r", "mean_r_seen", "unseen",
-                "gaze_r", "gaze_r_open", "channels", "emotions", "recognised", "labelled",
-                "jaccard", "notes")  # fmt: skip
+                "flat", "gaze_r", "gaze_r_open", "channels", "emotions", "recognised",
+                "labelled", "jaccard", "notes")  # fmt: skip
         scene.facecast.judge_report = json.dumps({k: d.get(k) for k in keep})
         return "; ".join(judge_lines(d))
 

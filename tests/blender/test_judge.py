@@ -141,6 +141,12 @@ def test_a_rendered_take_is_judged_end_to_end(judged, kind):
     # the eyes look where the take looks (issue 12: eyeLook r ≥ 0.7)
     assert d["gaze_r"] >= 0.7 and {"eyeLookInLeft", "eyeLookOutRight"} <= set(d["channels"])
     assert "not people's" in d["respondent"]
+    # MediaPipe's cheek raise and sneer never leave 0 (mediapipe#4450 on real faces): flat, and
+    # said so; the smile's reading moves over its whole range
+    sneer = {f"{c}{s}" for c in ("cheekSquint", "noseSneer") for s in ("Left", "Right")}
+    assert sneer <= set(d["channels"]) and sneer <= set(d["flat"])
+    assert max(d["channels"][c]["read_range"] for c in sneer) < 0.001
+    assert "mouthSmileLeft" not in d["flat"] and d["channels"]["mouthSmileLeft"]["read_range"] > 0.5
 
 
 def test_the_rig_costs_at_most_ten_percent(judged):
@@ -201,7 +207,8 @@ def test_the_extension_judges_the_video_in_another_python(renders, judged, label
     assert ".missing.mp4" in out["missing"] and "\n" not in out["missing"].strip()
     assert out["result"] == ["FINISHED"]
     want, got = judged["rig"], out["report"]
-    for key in ("frames", "detected", "mean_r", "gaze_r", "recognised", "labelled", "emotions"):
+    for key in ("frames", "detected", "mean_r", "gaze_r", "recognised", "labelled", "emotions",
+                "flat"):  # fmt: skip
         assert got[key] == want[key], key
     missed = [f"{e} as {r}" for e, r in want["emotions"].items() if r != e]
     assert out["lines"] == [
@@ -332,8 +339,8 @@ def test_the_judge_refuses_the_wrong_take_and_says_what_is_short(renders, judged
     assert proc.returncode == 1
     lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and str(other) in lines[0] and "not the take" in lines[0]
-    # the right take: nothing to say
-    assert not judged["rig"]["notes"]
+    # the right take: nothing to say of it (only of what the tracker's reading did not move)
+    assert [n for n in judged["rig"]["notes"] if "moved by less than" not in n] == []
     # a longer take than the video (the video is its first 8.1 s): accepted and said so
     batch, segments = _performance()
     longer = six_emotions(onset=0.25, apex=1.5, offset=0.25, gap=0.3)[0]  # 14.1 s

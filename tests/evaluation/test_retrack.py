@@ -12,6 +12,7 @@ from facecast.channels import GAZE_CHANNELS, get_schema
 from facecast.demo.performance import EMOTIONS, prototypes, six_emotions
 from facecast.errors import FacecastError
 from facecast.evaluation.retrack import (
+    FLAT_READING,
     Label,
     compare,
     read_calibration,
@@ -254,6 +255,38 @@ def test_the_channels_a_calibration_found_unseen_are_left_out_of_a_second_mean(p
         out
     )
     assert "(left out: cheekSquintLeft, cheekSquintRight, noseSneerLeft)" in out
+
+
+def test_a_channel_whose_reading_hardly_moves_is_flat_and_said_so(performance):
+    ref, labels = performance
+    fps = 30.0
+    t = np.arange(int(ref.time[-1] * fps) + 1) / fps
+    w = _at(ref, t)  # a tracker that reads every channel exactly, but three hardly or not at all
+    k = {c: ARKIT.index[c] for c in ("cheekSquintLeft", "noseSneerLeft", "mouthPressLeft")}
+    shown = {c: float(np.ptp(w[:, i])) for c, i in k.items()}  # what the take moves them by
+    w[:, k["cheekSquintLeft"]] *= 1e-5  # in step with the take, but by a hundred-thousandth
+    w[:, k["noseSneerLeft"]] = 0.001  # not at all
+    w[:, k["mouthPressLeft"]] *= 0.05  # a twentieth: more than FLAT_READING over the take
+    assert shown["mouthPressLeft"] * 0.05 > FLAT_READING > shown["cheekSquintLeft"] * 1e-5
+    rep = compare(_reading(w, fps), ref, fps=fps, labels=labels)
+    ch = rep.channels
+    assert ch["cheekSquintLeft"]["read_range"] == pytest.approx(shown["cheekSquintLeft"] * 1e-5,
+                                                                rel=0.05)  # fmt: skip
+    assert ch["noseSneerLeft"]["read_range"] == 0.0
+    assert ch["mouthPressLeft"]["read_range"] == pytest.approx(shown["mouthPressLeft"] * 0.05,
+                                                               rel=0.01)  # fmt: skip
+    assert ch["browInnerUp"]["read_range"] == pytest.approx(float(np.ptp(w[:, ARKIT.index[
+        "browInnerUp"]])), abs=1e-3)  # fmt: skip
+    assert rep.flat == ["cheekSquintLeft", "noseSneerLeft"]  # in the channels' order
+    assert rep.as_dict()["flat"] == rep.flat
+    # the flat ones stay in mean r: the tiny in-step reading correlates (r 1), the constant not
+    assert ch["cheekSquintLeft"]["r"] > 0.99 and ch["noseSneerLeft"]["r"] == 0.0
+    assert rep.mean_r == pytest.approx((len(ch) - 1) / len(ch), abs=2e-3)
+    note = [n for n in rep.notes if "moved by less than" in n]
+    assert note == [f"the tracker's reading of 2 of the {len(ch)} moving channels moved by less "
+                    f"than 0.02 (cheekSquintLeft, noseSneerLeft): their r is over its noise, not "
+                    f"a reading of the face"]  # fmt: skip
+    assert "cheekSquintLeft, noseSneerLeft" in printed(rep)
 
 
 def _calibration(channels: dict) -> str:

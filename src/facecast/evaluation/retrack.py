@@ -9,7 +9,11 @@ take, both as ARKit weights (the reference converted through the channel tables)
 - **per channel**: for each ARKit channel that moves in the reference (peak-to-peak ≥
   ``move_threshold`` over the part the video covers), Pearson r and the mean absolute error
   between the tracker's reading and the reference, after the best lag within ±``max_lag`` video
-  frames (the lag that maximises r); the mean r over those channels;
+  frames (the lag that maximises r); the mean r over those channels; and how far the tracker's
+  reading of each moved (``read_range``, peak-to-peak): a moving channel whose reading moved by
+  less than :data:`FLAT_READING` is *flat* (``flat``, and a note), its r a correlation with the
+  tracker's noise rather than a reading of the face (MediaPipe's ``cheekSquint*`` and
+  ``noseSneer*`` stay below 0.0001 on every face: mediapipe#4450);
 - **over the channels the tracker can see**: given a calibration of the character (``eval
   calibrate`` on the shapes: :func:`read_calibration`), the mean r again without the moving
   channels that calibration found *unseen* when each moved alone (``mean_r_seen``; the left-out
@@ -53,6 +57,7 @@ from facecast.frames import FrameBatch
 from facecast.textfiles import csv_rows
 
 __all__ = [
+    "FLAT_READING",
     "LEVELS",
     "Label",
     "RetrackReport",
@@ -74,6 +79,9 @@ LEVELS = 6
 BLINK_CLOSED = 0.1
 #: a calibration's verdicts on a channel (:func:`visibility`; :func:`read_calibration` reads them)
 VERDICTS = ("seen", "faint", "unseen")
+#: a moving channel whose tracker reading moved (peak-to-peak) by less than this is flat: a
+#: fifth of ``compare``'s default ``move_threshold``
+FLAT_READING = 0.02
 _ARKIT = "arkit52"
 
 
@@ -112,6 +120,8 @@ class RetrackReport:
     unseen: list[str] | None = None
     mean_r_seen: float | None = None
     calibration: str | None = None
+    #: the moving channels whose reading moved by less than :data:`FLAT_READING`
+    flat: list[str] = field(default_factory=list)
 
     def leave_out(self, unseen, calibration: str | None = None) -> None:
         """Set ``mean_r_seen``, the mean r without the channels in ``unseen`` (those a
@@ -156,6 +166,7 @@ class RetrackReport:
             "mean_r_seen": self.mean_r_seen,
             "unseen": self.unseen,
             "calibration": self.calibration,
+            "flat": self.flat,
             "channels": self.channels,
             "emotions": self.emotions,
             "recognised": self.recognised,
@@ -362,7 +373,8 @@ def compare(
                     mae = float(np.abs(obs[seen, k] - shifted[lag][seen, k]).mean())
                     best = (r, mae, lag)
             channels[names[k]] = {"r": round(best[0], 4), "mae": round(best[1], 4),
-                                  "lag": best[2]}  # fmt: skip
+                                  "lag": best[2],
+                                  "read_range": round(float(np.ptp(obs[seen, k])), 6)}  # fmt: skip
         # the gaze again on the frames where the reference's eyes are open: a blink hides the
         # iris, and the tracker reads the closing lids as a look down (eval calibrate)
         blink = base[:, [names.index("eyeBlinkLeft"), names.index("eyeBlinkRight")]].max(axis=1)
@@ -378,6 +390,13 @@ def compare(
             r = max(_pearson(obs[open_, k], shifted[lag][open_, k]) for lag in lags)
             channels[name]["r_open"] = round(r, 4)
     mean_r = float(np.mean([c["r"] for c in channels.values()])) if channels else None
+    flat = [name for name, c in channels.items() if c["read_range"] < FLAT_READING]
+    if flat:
+        notes.append(
+            f"the tracker's reading of {len(flat)} of the {len(channels)} moving channels moved "
+            f"by less than {FLAT_READING:g} ({', '.join(flat)}): their r is over its noise, not a "
+            f"reading of the face"
+        )
     gaze = [c["r"] for name, c in channels.items() if name in GAZE_CHANNELS]
     gaze_open = [c["r_open"] for c in channels.values() if "r_open" in c]
     segments, jac, jac_by = _judge(obs, base, seen, t_video, labels or [], notes)
@@ -396,6 +415,7 @@ def compare(
         jaccard=jac,
         jaccard_by_emotion=jac_by,
         notes=notes,
+        flat=flat,
     )
 
 
