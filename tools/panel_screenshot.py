@@ -53,7 +53,8 @@ def main() -> None:
             print("Blender crashed before the screenshot; trying once more", file=sys.stderr)
     finally:
         xvfb.terminate()
-    print(f"{args.out.relative_to(ROOT)}", file=sys.stderr)
+    out = args.out.resolve()
+    print(out.relative_to(ROOT) if out.is_relative_to(ROOT) else out, file=sys.stderr)
 
 
 def _shoot(site: str, take: str, out: Path, env: dict) -> str | None:
@@ -63,11 +64,11 @@ def _shoot(site: str, take: str, out: Path, env: dict) -> str | None:
         shot = Path(tmp) / "screen.png"
         log = Path(tmp) / "blender.log"
         script = ROOT / "tools" / "blender_gui" / "panel_scene.py"
-        with log.open("w") as fh:
+        with log.open("w") as fh:  # its TMPDIR, for its quit.blend and autosaves, is tmp too
             proc = subprocess.Popen(
                 ["blender", "--factory-startup", "--python", str(script), "--",
                  site, str(shot), str(Path(take).resolve()), "6"],
-                stdout=fh, stderr=subprocess.STDOUT, env=env,
+                stdout=fh, stderr=subprocess.STDOUT, env={**env, "TMPDIR": tmp},
             )  # fmt: skip
         deadline = time.time() + 60
         while "READY" not in log.read_text() and time.time() < deadline and proc.poll() is None:
