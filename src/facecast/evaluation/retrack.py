@@ -12,8 +12,9 @@ take, both as ARKit weights (the reference converted through the channel tables)
   frames (the lag that maximises r); the mean r over those channels; and how far the tracker's
   reading of each moved (``read_range``, peak-to-peak): a moving channel whose reading moved by
   less than :data:`FLAT_READING` is *flat* (``flat``, and a note), its r a correlation with the
-  tracker's noise rather than a reading of the face (MediaPipe's ``cheekSquint*`` and
-  ``noseSneer*`` stay below 0.0001 on every face: mediapipe#4450);
+  tracker's noise rather than a reading of the face (on this character MediaPipe's
+  ``cheekSquint*`` and ``noseSneer*`` never read above 0.0001; mediapipe#4450 reports its
+  ``noseSneer`` near 0 on real faces);
 - **over the channels the tracker can see**: given a calibration of the character (``eval
   calibrate`` on the shapes: :func:`read_calibration`), the mean r again without the moving
   channels that calibration found *unseen* when each moved alone (``mean_r_seen``; the left-out
