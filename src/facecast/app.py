@@ -49,9 +49,11 @@ ENGINES = {
 }
 #: anti-aliasing samples per frame, per engine: (the counts it takes, None for any from 1; its
 #: default). Workbench's cost grows with them (320x240 here: 0.10 s a frame with none, 0.15 s
-#: with FXAA, 0.35 s with 8); 0 is none and 1 is FXAA, one sample smoothed
+#: with FXAA, 0.35 s with 8; 640x480: 2.6 frames/s with 8, 4.1 with 5, 7.5 with FXAA); 0 is
+#: none and 1 is FXAA, one sample smoothed. Its default, 5, reads to the judge as 8 did (the
+#: README's judge section, 2026-12-22) at 1.5x the speed
 SAMPLES = {
-    "workbench": ((0, 1, 5, 8, 11, 16, 32), 8),
+    "workbench": ((0, 1, 5, 8, 11, 16, 32), 5),
     "eevee": (None, 64),
     "cycles": (None, 16),
 }

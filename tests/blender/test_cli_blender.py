@@ -301,7 +301,7 @@ def _edge_energy(png) -> float:
 def test_render_writes_a_png_sequence_with_progress(blender, tiny_take, tmp_path):
     """A folder as output: one PNG per frame, replaced as a whole on a second render; the job
     reports each frame as it goes (the CLI's progress bar and time left). The second render has
-    no anti-aliasing (samples 0): its edges are harder than the first's (8 samples)."""
+    no anti-aliasing (samples 0): its edges are harder than the first's (the default 5)."""
     from facecast.blenderjob import run_job
     from facecast.takes import load_take
 

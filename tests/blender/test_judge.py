@@ -252,8 +252,9 @@ def gaze_take(tmp_path_factory):
 @pytest.mark.parametrize("mode", ["rotation", "target"])
 def test_the_rendered_eyes_follow_the_takes_gaze(gaze_take, mode):
     """Issue 12: in a take whose eyes move, the re-tracked eyeLook channels follow the input
-    with r ≥ 0.7 — every one of the eight, in both gaze modes, at the default 8 samples (fine
-    detail: with FXAA the downward looks fall to 0.62). Measured 2026-12-17: 0.79–0.96, gaze r
+    with r ≥ 0.7 — every one of the eight, in both gaze modes, at the default samples (5 since
+    2026-12-22, 8 before; fine detail: with FXAA the downward looks fall to 0.62). Measured at 8
+    on 2026-12-17: 0.79–0.96, gaze r
     0.89, with eye rotation; 0.78–0.94, 0.88, aimed at the Gaze bone. With the creases drawn
     (render.CAVITY, 2026-12-21): 0.87–0.95, 0.92; 0.80–0.95, 0.90 (world-space cavity: the
     downward looks 0.75 aimed at the bone)."""
@@ -294,7 +295,8 @@ def held_out_take(tmp_path_factory):
 def test_a_held_out_take_reads_all_six_and_its_eyes_follow(held_out_take):
     """Issue 12 on a take of the held-out kind (emotions at 80 %, another order, blinks and a
     wide gaze): the default mapping recognises all 6 of the 6 apexes, and with the eyes open
-    the eyeLook channels follow with r ≥ 0.7 (the default 8 samples). Over every frame the
+    the eyeLook channels follow with r ≥ 0.7 (the default samples, 5; the figures below at 8).
+    Over every frame the
     blinks, read as looks down, pull the vertical channels down (README, "The judge").
     Recognition measured 2026-12-21 with the creases drawn: 6 of 6, mean r 0.590, fear's apex
     nearer fear than sadness by a cosine of 0.034 (0.252, 0.218), the others by 0.079 or more

@@ -74,7 +74,7 @@ def render(
     samples: int = typer.Option(
         None,
         "--samples",
-        help="Anti-aliasing samples per frame: Workbench 0 (none), 1 (FXAA), 5, 8 (default), "
+        help="Anti-aliasing samples per frame: Workbench 0 (none), 1 (FXAA), 5 (default), 8, "
         "11, 16 or 32; EEVEE (default 64) and Cycles (default 16) any from 1. Fewer render "
         "faster.",
     ),
