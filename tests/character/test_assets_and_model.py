@@ -259,3 +259,61 @@ def test_scene_shape_weights_follow_the_shapes_by_name_with_extra_shapes():
         expect = a[plain.shapes.index(name)] if name in plain.shapes else 0.0
         assert b[s] == pytest.approx(expect), name
     assert b[full.shapes.index("jawOpen")] > 0.5 and b[full.shapes.index("jawRight")] > 0.5
+
+
+def _front_folds(a, offsets: np.ndarray) -> int:
+    """Edges of the body's skin between two triangles that face the camera at rest (normal
+    within 73° of −Y, the two within 60° of each other) whose normals point apart (dot < 0) once
+    ``offsets`` (V, 3) move the vertices: where the skin folds over itself."""
+    faces = a.faces[np.isin(a.faces, np.append(a.body, -1)).all(axis=1)]
+    tri = np.concatenate([faces[:, [0, 1, 2]], faces[faces[:, 3] >= 0][:, [0, 2, 3]]])
+
+    def normals(v):
+        n = np.cross(v[tri[:, 1]] - v[tri[:, 0]], v[tri[:, 2]] - v[tri[:, 0]])
+        return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-15)
+
+    edges = {}
+    for t, (i, j, k) in enumerate(tri):
+        for u, v in ((i, j), (j, k), (k, i)):
+            edges.setdefault((min(u, v), max(u, v)), []).append(t)
+    pairs = np.array([p for p in edges.values() if len(p) == 2])
+    rest = normals(a.vertices.astype(np.float64))
+    moved = normals(a.vertices.astype(np.float64) + offsets)
+    r1, r2 = rest[pairs[:, 0]], rest[pairs[:, 1]]
+    front = (-r1[:, 1] > 0.3) & (-r2[:, 1] > 0.3) & ((r1 * r2).sum(1) > 0.5)
+    apart = (moved[pairs[:, 0]] * moved[pairs[:, 1]]).sum(1) < 0
+    return int((front & apart).sum())
+
+
+def test_no_raised_face_unit_cracks_the_skin(model):
+    """FOLD_CAPS: raised by the landmarks' rule (TRAVEL_GAINS), the cheek raise at 1 folds the
+    skin at the outer corner of each eye (30 edges, where its CC0 file folds 9) and the sideways
+    mouth the cheek from the nose to the lip (10, the file none); with the capped gains neither
+    folds more than its file, and the demo's happiness apex folds no skin (30 edges with the
+    cheek raised ×2.16: the cracks its renders showed at 1280×960)."""
+    from facecast.character.assets import FACE_UNIT_GAINS, FOLD_CAPS, TRAVEL_GAINS
+    from facecast.emotions import prototypes
+
+    src, a = find_assets(), model.assets
+
+    def dense(weights: dict[str, float], gain=lambda name: 1.0) -> np.ndarray:
+        out = np.zeros_like(a.vertices, dtype=np.float64)
+        for name, w in weights.items():
+            idx, delta = _read_target(src.faceunits_dir / f"{name}.target")
+            out[idx] += w * gain(name) * to_blender(delta)
+        return out
+
+    assert set(FOLD_CAPS) < set(TRAVEL_GAINS)
+    for name, cap in FOLD_CAPS.items():
+        cc0 = _front_folds(a, dense({name: 1.0}))
+        raised = _front_folds(a, dense({name: TRAVEL_GAINS[name]}))
+        idx, delta = a.shape(name)
+        shipped = np.zeros_like(a.vertices, dtype=np.float64)
+        shipped[idx] = delta
+        shipped = _front_folds(a, shipped)
+        assert raised >= cc0 + 8, (name, cc0, raised)
+        assert shipped <= cc0, (name, cc0, shipped)
+        assert FACE_UNIT_GAINS.get(name, 1.0) == cap
+    smile = prototypes()["happiness"]
+    assert _front_folds(a, dense(smile, lambda n: FACE_UNIT_GAINS.get(n, 1.0))) == 0
+    assert _front_folds(a, dense(smile, lambda n: TRAVEL_GAINS.get(n, 1.0))) >= 8

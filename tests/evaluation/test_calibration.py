@@ -223,8 +223,9 @@ def test_the_reference_face_tool_paints_the_eye_by_angle_from_its_centre():
 def test_the_reference_face_tool_gives_a_gain_where_the_character_falls_short():
     """``--travel``'s rule for FACE_UNIT_GAINS: a pair's sides by their mean, no gain within
     15 % of the scanned face, at most 2.5; the rule on the measured ratios gives the table's
-    values (the sneer and the jaw, which the table leaves out, aside)."""
-    from facecast.character.assets import FACE_UNIT_GAINS
+    values (the sneer and the jaw, which the table leaves out, aside), and within the caps where
+    a raised shape folds the skin (FOLD_CAPS) the gains applied."""
+    from facecast.character.assets import FACE_UNIT_GAINS, FOLD_CAPS, TRAVEL_GAINS
 
     tool = _reference_tool()
     got = tool.gains_by_rule({"browOuterUpLeft": 2.20, "browOuterUpRight": 1.95, "jawOpen": 1.10,
@@ -242,10 +243,14 @@ def test_the_reference_face_tool_gives_a_gain_where_the_character_falls_short():
                 "mouthStretchRight": 1.32, "mouthUpperUpLeft": 1.66, "mouthUpperUpRight": 2.13,
                 "browDownLeft": 1.12, "browDownRight": 1.14, "mouthPressLeft": 0.46}  # fmt: skip
     rule = {c: g for c, g in tool.gains_by_rule(measured).items() if g != 1.0}
-    assert rule == pytest.approx(FACE_UNIT_GAINS, abs=0.011)
+    assert rule == pytest.approx(TRAVEL_GAINS, abs=0.011)
+    capped = {c: min(g, FOLD_CAPS.get(c, g)) for c, g in rule.items()}
+    capped = {c: g for c, g in capped.items() if g != 1.0}
+    assert capped == pytest.approx(FACE_UNIT_GAINS, abs=0.011)
+    assert FACE_UNIT_GAINS["mouthLeft"] == 1.4 and "cheekSquintLeft" not in FACE_UNIT_GAINS
     # the press without its smile (FACE_UNIT_WITHOUT) falls short of the scanned face's travel
     # (re-measured the same day: 1.52 and 1.40), which the rule would raise; left out of the
     # table by decision, as the sneer is: raised it reads as a lip stretch, never as a press
     pressed = tool.gains_by_rule({**measured, "mouthPressLeft": 1.52, "mouthPressRight": 1.40})
     assert pressed["mouthPressLeft"] == pressed["mouthPressRight"] == 1.46
-    assert "mouthPressLeft" not in FACE_UNIT_GAINS and "mouthPressRight" not in FACE_UNIT_GAINS
+    assert "mouthPressLeft" not in TRAVEL_GAINS and "mouthPressRight" not in TRAVEL_GAINS
