@@ -161,8 +161,13 @@ def _progress(done: int, total: int) -> None:
 
 
 def main() -> int:
+    from facecast.blenderjob import exit_with_parent
+
     try:
-        result = run(json.load(sys.stdin))
+        job = json.load(sys.stdin)
+        if isinstance(job, dict) and isinstance(job.get("parent"), int):
+            exit_with_parent(job["parent"])  # a killed batch worker's Blender stops with it
+        result = run(job)
     except (FacecastError, OSError) as e:  # one clear line for the CLI; nothing half-written
         print(f"error: {e}")
         return 1

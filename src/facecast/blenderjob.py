@@ -6,14 +6,16 @@ names another)."""
 from __future__ import annotations
 
 import json
+import os
 import subprocess
+import sys
 import threading
 import time
 from pathlib import Path
 
 from facecast.errors import FacecastError
 
-__all__ = ["blender_python", "run_job"]
+__all__ = ["blender_python", "exit_with_parent", "run_job"]
 
 
 def blender_python() -> Path:
@@ -54,6 +56,35 @@ def read_progress(line: str) -> tuple[int, int | None] | None:
     return int(done), int(total) or None
 
 
+def exit_with_parent(parent: int) -> None:
+    """End this process when ``parent``, the process that started it, dies: called first in a
+    job's own process (the Blender job), so that a batch worker killed mid-render leaves no
+    Blender rendering on into frame folders that another worker has since rendered, joined and
+    removed. On Linux the kernel kills it (``prctl(PR_SET_PDEATHSIG, SIGKILL)``); elsewhere, or
+    if that fails, a thread checks five times a second whether ``parent`` is still its parent.
+    A parent already gone ends it at once."""
+    watched = True
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+            import signal
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            watched = libc.prctl(1, int(signal.SIGKILL), 0, 0, 0) != 0  # 1: PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != parent:
+        os._exit(1)
+    if watched and os.name == "posix":
+
+        def watch() -> None:
+            while os.getppid() == parent:
+                time.sleep(0.2)
+            os._exit(1)
+
+        threading.Thread(target=watch, daemon=True, name="exit-with-parent").start()
+
+
 def run_job(job: dict, timeout: float = 3600, progress=None) -> dict:
     """Run ``job`` (see ``facecast_blender.headless``); returns its result or raises the job's
     one-line error. ``progress(done, total)`` is called as the job renders each frame."""
@@ -73,7 +104,7 @@ def run_job(job: dict, timeout: float = 3600, progress=None) -> dict:
     timer.start()
     out = []
     try:
-        proc.stdin.write(json.dumps(job))
+        proc.stdin.write(json.dumps({**job, "parent": os.getpid()}))
         proc.stdin.close()
         for line in proc.stdout:
             tracked = read_progress(line)

@@ -26,7 +26,7 @@ from facecast.demo.performance import EMOTIONS, six_emotions
 from facecast.formats import import_take
 from facecast.formats.llfcsv import write_llf_csv
 from facecast.takes import Take, load_take
-from tests.blender.conftest import VERSIONS
+from tests.blender.conftest import VERSIONS, blender_jobs_of, running
 
 pytestmark = pytest.mark.xdist_group("dask")  # one cluster for the tests of this file
 
@@ -287,13 +287,25 @@ def test_a_worker_killed_mid_batch_leaves_every_output_complete(tmp_path):
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         out = tmp_path / "out"
         deadline = time.monotonic() + 300
-        while time.monotonic() < deadline and proc.poll() is None:
-            if list(out.glob("*/.render-part-*")) or list(out.glob("*/..render-part-*")):
-                break
-            time.sleep(0.05)
-        time.sleep(1.0)  # into the middle of a frame range
+        victim, jobs = None, []
+        while time.monotonic() < deadline and proc.poll() is None:  # a frame range rendering
+            if list(out.glob("*/..render-part-*.part/frame_*.png")):
+                busy = [(w, blender_jobs_of(w.pid)) for w in c.workers]
+                busy = [(w, j) for w, j in busy if j]
+                if busy:
+                    victim, jobs = busy[0]
+                    break
+            time.sleep(0.02)
+        assert victim is not None, "no worker was seen rendering"
         rendered_before = len(list(out.glob("*/render.mp4")))
-        c.workers[0].send_signal(signal.SIGKILL)
+        victim.send_signal(signal.SIGKILL)
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline and any(running(j) for j in jobs):
+            time.sleep(0.05)
+        # the killed worker's Blender ends with it (blenderjob.exit_with_parent): left running
+        # it went on rendering into the frame range's folder and moved it back in place after
+        # the other worker had rendered, joined and removed it
+        assert not [j for j in jobs if running(j)], jobs
         stdout, stderr = proc.communicate(timeout=600)
         assert proc.returncode == 0, stderr[-3000:]
         report = json.loads(stdout)

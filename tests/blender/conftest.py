@@ -66,3 +66,26 @@ def run_code(python, code: str, *args: str) -> dict:
     if res.returncode != 0 or not res.stdout.strip():
         raise AssertionError(f"the Blender check failed:\n{res.stderr[-3000:]}")
     return json.loads(res.stdout.strip().splitlines()[-1])
+
+
+def blender_jobs_of(pid: int) -> list[int]:
+    """The Blender jobs (``facecast_blender.headless``) whose parent is ``pid``, from Linux's
+    /proc (none elsewhere)."""
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            parent = int(stat.read_text().rsplit(")", 1)[1].split()[1])
+            cmd = (stat.parent / "cmdline").read_bytes()
+        except (OSError, ValueError, IndexError):
+            continue
+        if parent == pid and b"facecast_blender.headless" in cmd:
+            out.append(int(stat.parent.name))
+    return out
+
+
+def running(pid: int) -> bool:
+    """Whether ``pid`` is a live process (not gone, not a zombie waiting for its parent)."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
