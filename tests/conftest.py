@@ -3,6 +3,7 @@ in its ``PROVENANCE.md``), so a user's clone runs every test."""
 
 from __future__ import annotations
 
+import os
 import threading
 from pathlib import Path
 
@@ -16,6 +17,21 @@ DATA = ROOT / "tests" / "data"
 def testdata() -> Path:
     """The folder of real recordings and the paper's calibration figures."""
     return DATA
+
+
+def running(pid: int) -> bool:
+    """Whether ``pid`` is a live process: not gone, and (where /proc says) not a zombie, which
+    has died and waits only for its parent's ``wait``."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        pass
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return True
 
 
 def wait_until_listening(proc, timeout: float = 60.0) -> str:

@@ -26,7 +26,8 @@ from facecast.demo.performance import EMOTIONS, six_emotions
 from facecast.formats import import_take
 from facecast.formats.llfcsv import write_llf_csv
 from facecast.takes import Take, load_take
-from tests.blender.conftest import VERSIONS, blender_jobs_of, running
+from tests.blender.conftest import VERSIONS, blender_jobs_of
+from tests.conftest import running
 
 pytestmark = pytest.mark.xdist_group("dask")  # one cluster for the tests of this file
 

@@ -81,11 +81,3 @@ def blender_jobs_of(pid: int) -> list[int]:
         if parent == pid and b"facecast_blender.headless" in cmd:
             out.append(int(stat.parent.name))
     return out
-
-
-def running(pid: int) -> bool:
-    """Whether ``pid`` is a live process (not gone, not a zombie waiting for its parent)."""
-    try:
-        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
-    except OSError:
-        return False

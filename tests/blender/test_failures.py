@@ -14,7 +14,8 @@ import pytest
 
 from facecast.blenderjob import run_job
 from facecast.errors import FacecastError
-from tests.blender.conftest import blender_jobs_of, require_assets, running
+from tests.blender.conftest import blender_jobs_of, require_assets
+from tests.conftest import running
 
 
 def test_user_errors_are_reported_and_bugs_surface(blender, tmp_path):

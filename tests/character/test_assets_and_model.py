@@ -261,28 +261,33 @@ def test_scene_shape_weights_follow_the_shapes_by_name_with_extra_shapes():
     assert b[full.shapes.index("jawOpen")] > 0.5 and b[full.shapes.index("jawRight")] > 0.5
 
 
-def _front_folds(a, offsets: np.ndarray) -> int:
-    """Edges of the body's skin between two triangles that face the camera at rest (normal
-    within 73° of −Y, the two within 60° of each other) whose normals point apart (dot < 0) once
-    ``offsets`` (V, 3) move the vertices: where the skin folds over itself."""
+def _skin_edges(a) -> tuple[np.ndarray, np.ndarray]:
+    """The body's skin as triangles (T, 3) and the pairs of triangles (E, 2) that share an edge,
+    of those pairs only the ones that face the camera at rest (normal within 73° of −Y, the two
+    within 60° of each other)."""
     faces = a.faces[np.isin(a.faces, np.append(a.body, -1)).all(axis=1)]
     tri = np.concatenate([faces[:, [0, 1, 2]], faces[faces[:, 3] >= 0][:, [0, 2, 3]]])
-
-    def normals(v):
-        n = np.cross(v[tri[:, 1]] - v[tri[:, 0]], v[tri[:, 2]] - v[tri[:, 0]])
-        return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-15)
-
     edges = {}
     for t, (i, j, k) in enumerate(tri):
         for u, v in ((i, j), (j, k), (k, i)):
             edges.setdefault((min(u, v), max(u, v)), []).append(t)
     pairs = np.array([p for p in edges.values() if len(p) == 2])
-    rest = normals(a.vertices.astype(np.float64))
-    moved = normals(a.vertices.astype(np.float64) + offsets)
+    rest = _normals(a.vertices.astype(np.float64), tri)
     r1, r2 = rest[pairs[:, 0]], rest[pairs[:, 1]]
-    front = (-r1[:, 1] > 0.3) & (-r2[:, 1] > 0.3) & ((r1 * r2).sum(1) > 0.5)
-    apart = (moved[pairs[:, 0]] * moved[pairs[:, 1]]).sum(1) < 0
-    return int((front & apart).sum())
+    return tri, pairs[(-r1[:, 1] > 0.3) & (-r2[:, 1] > 0.3) & ((r1 * r2).sum(1) > 0.5)]
+
+
+def _normals(v: np.ndarray, tri: np.ndarray) -> np.ndarray:
+    n = np.cross(v[tri[:, 1]] - v[tri[:, 0]], v[tri[:, 2]] - v[tri[:, 0]])
+    return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-15)
+
+
+def _front_folds(a, skin, offsets: np.ndarray) -> int:
+    """Edges of ``skin`` (:func:`_skin_edges`) whose two triangles' normals point apart
+    (dot < 0) once ``offsets`` (V, 3) move the vertices: where the skin folds over itself."""
+    tri, pairs = skin
+    moved = _normals(a.vertices.astype(np.float64) + offsets, tri)
+    return int(((moved[pairs[:, 0]] * moved[pairs[:, 1]]).sum(1) < 0).sum())
 
 
 def test_no_raised_face_unit_cracks_the_skin(model):
@@ -295,6 +300,7 @@ def test_no_raised_face_unit_cracks_the_skin(model):
     from facecast.emotions import prototypes
 
     src, a = find_assets(), model.assets
+    skin = _skin_edges(a)
 
     def dense(weights: dict[str, float], gain=lambda name: 1.0) -> np.ndarray:
         out = np.zeros_like(a.vertices, dtype=np.float64)
@@ -305,15 +311,15 @@ def test_no_raised_face_unit_cracks_the_skin(model):
 
     assert set(FOLD_CAPS) < set(TRAVEL_GAINS)
     for name, cap in FOLD_CAPS.items():
-        cc0 = _front_folds(a, dense({name: 1.0}))
-        raised = _front_folds(a, dense({name: TRAVEL_GAINS[name]}))
+        cc0 = _front_folds(a, skin, dense({name: 1.0}))
+        raised = _front_folds(a, skin, dense({name: TRAVEL_GAINS[name]}))
         idx, delta = a.shape(name)
         shipped = np.zeros_like(a.vertices, dtype=np.float64)
         shipped[idx] = delta
-        shipped = _front_folds(a, shipped)
+        shipped = _front_folds(a, skin, shipped)
         assert raised >= cc0 + 8, (name, cc0, raised)
         assert shipped <= cc0, (name, cc0, shipped)
         assert FACE_UNIT_GAINS.get(name, 1.0) == cap
     smile = prototypes()["happiness"]
-    assert _front_folds(a, dense(smile, lambda n: FACE_UNIT_GAINS.get(n, 1.0))) == 0
-    assert _front_folds(a, dense(smile, lambda n: TRAVEL_GAINS.get(n, 1.0))) >= 8
+    assert _front_folds(a, skin, dense(smile, lambda n: FACE_UNIT_GAINS.get(n, 1.0))) == 0
+    assert _front_folds(a, skin, dense(smile, lambda n: TRAVEL_GAINS.get(n, 1.0))) >= 8

@@ -10,7 +10,7 @@ import time
 import pytest
 
 from facecast.blenderjob import blender_python
-from tests.conftest import ROOT
+from tests.conftest import ROOT, running
 
 
 def test_a_python_planted_in_the_working_folder_is_never_run(tmp_path, monkeypatch):
@@ -51,18 +51,6 @@ time.sleep(60)
 """
 
 
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    try:  # a zombie has died: only its parent's wait is left
-        with open(f"/proc/{pid}/stat") as f:
-            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
-    except OSError:
-        return True
-
-
 @pytest.mark.skipif(os.name != "posix", reason="POSIX process groups and signals")
 def test_a_job_ends_when_the_process_that_started_it_is_killed(tmp_path):
     """A batch worker killed mid-render (SIGKILL: no cleanup of its own) took its Blender job
@@ -79,13 +67,13 @@ def test_a_job_ends_when_the_process_that_started_it_is_killed(tmp_path):
                                   text=True, start_new_session=True)  # fmt: skip
         try:
             child = int(parent.stdout.readline())
-            assert _alive(child)
+            assert running(child)
             parent.kill()
             parent.wait()
             deadline = time.monotonic() + 5
-            while _alive(child) and time.monotonic() < deadline:
+            while running(child) and time.monotonic() < deadline:
                 time.sleep(0.05)
-            assert _alive(child) is not ends
+            assert running(child) is not ends
         finally:
             try:  # whatever of the session is left (the job, if it lived on)
                 os.killpg(parent.pid, signal.SIGKILL)
